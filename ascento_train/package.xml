@@ -1,0 +1,17 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>ascento_train</name>
+  <version>0.1.0</version>
+  <description>Trains, exports and evaluates the stair-climbing actor in MuJoCo (the paper's method).</description>
+  <maintainer email="dev@ascento-stack.invalid">ascento-stack developers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <exec_depend>ascento_core</exec_depend>
+  <exec_depend>ascento_models</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

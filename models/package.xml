@@ -1,0 +1,16 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>ascento_models</name>
+  <version>0.1.0</version>
+  <description>The Ascento robot twin (MuJoCo MJCF) and the shipped trained actors.</description>
+  <maintainer email="dev@ascento-stack.invalid">ascento-stack developers</maintainer>
+  <license>BSD-3-Clause</license>
+
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
