@@ -1,15 +1,21 @@
 """Terrain generation shared by the sim node and training (no MuJoCo import here).
 
-A terrain is described as plain geometry (boxes, one optional heightfield, a ground plane) in
-the world frame, so that the same description builds the MuJoCo model (``ascento_core.twin``)
-and answers height queries (``Terrain.height_at``) for the critic's terrain scan and for spawn
-placement.
+A terrain is one square tile centred at the world origin, described as plain geometry in the
+world frame: boxes (steps, stair columns, obstacles, the slope), one optional heightfield
+(pyramids) and a ground plane at z = 0. The same description builds the MuJoCo model
+(``ascento_core.twin.build_twin``) and answers height queries (``Terrain.height_at``) for the
+critic's terrain scan and for spawn placement; ``height_at`` reproduces MuJoCo's own geometry
+(box top faces, the heightfield's triangulation) so that both agree to float precision.
 
-Kinds and parameters are validated by ``make_terrain``; errors name the parameter.
+Steps and stairs ascend along +x. ``Terrain.info`` tells training and the sim where to spawn
+and where the goal lies (see ``docs/terrain.md``). Every parameter is validated by
+``make_terrain``; a ``TerrainError`` names the parameter and its allowed range.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -20,16 +26,82 @@ class TerrainError(ValueError):
 
 @dataclass(frozen=True)
 class Box:
+    """A box resting in the world; rotation = yaw about z, then pitch about the box's y axis."""
+
     center: tuple[float, float, float]  # m, world
-    half_size: tuple[float, float, float]  # m
+    half_size: tuple[float, float, float]  # m, box frame
     yaw_rad: float = 0.0
+    pitch_rad: float = 0.0  # positive pitch tilts the box's +x end down (right-hand rule about y)
+
+    def rotation(self) -> np.ndarray:
+        """World-from-box rotation matrix, Rz(yaw) @ Ry(pitch)."""
+        cy, sy = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        cp, sp = math.cos(self.pitch_rad), math.sin(self.pitch_rad)
+        rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+        ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+        return rz @ ry
+
+    def quat_wxyz(self) -> tuple[float, float, float, float]:
+        qz = (math.cos(self.yaw_rad / 2), 0.0, 0.0, math.sin(self.yaw_rad / 2))
+        qy = (math.cos(self.pitch_rad / 2), 0.0, math.sin(self.pitch_rad / 2), 0.0)
+        w1, x1, y1, z1 = qz
+        w2, x2, y2, z2 = qy
+        return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)
+
+    def top_height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Height of the top face above (x, y), -inf where the top face is not above the point.
+
+        Exact for the top face; on a pitched box the thin slivers above its tilted end faces
+        (under 2 cm wide for the slope kind) report -inf, so keep queries off tile edges.
+        """
+        rot = self.rotation()
+        normal = rot[:, 2]
+        cx, cy, cz = self.center
+        hx, hy, hz = self.half_size
+        dx, dy = x - cx, y - cy
+        # Top face plane: normal . (p - c) = hz, solved for z.
+        z = cz + (hz - normal[0] * dx - normal[1] * dy) / normal[2]
+        dz = z - cz
+        local_x = rot[0, 0] * dx + rot[1, 0] * dy + rot[2, 0] * dz
+        local_y = rot[0, 1] * dx + rot[1, 1] * dy + rot[2, 1] * dz
+        inside = (np.abs(local_x) <= hx) & (np.abs(local_y) <= hy)
+        return np.where(inside, z, -np.inf)
 
 
 @dataclass(frozen=True)
 class HeightField:
-    heights_m: np.ndarray  # (ny, nx) heights of a regular grid, row = y, column = x
+    """Regular grid of heights, row = y (row 0 at the lowest y), column = x (MuJoCo's layout).
+
+    The surface between grid points is MuJoCo's: each cell split into two triangles along the
+    diagonal from (row, col) to (row + 1, col + 1).
+    """
+
+    heights_m: np.ndarray  # (nrow, ncol) world heights of the grid vertices
     origin_xy: tuple[float, float]  # world position of the grid's centre
     size_xy: tuple[float, float]  # full extent in x and y, m
+
+    def height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Surface height at (x, y), -inf outside the grid."""
+        h = self.heights_m
+        nrow, ncol = h.shape
+        dx = self.size_xy[0] / (ncol - 1)
+        dy = self.size_xy[1] / (nrow - 1)
+        u = (x - (self.origin_xy[0] - self.size_xy[0] / 2)) / dx
+        v = (y - (self.origin_xy[1] - self.size_xy[1] / 2)) / dy
+        inside = (u >= 0) & (u <= ncol - 1) & (v >= 0) & (v <= nrow - 1)
+        col = np.clip(np.floor(u), 0, ncol - 2).astype(np.intp)
+        row = np.clip(np.floor(v), 0, nrow - 2).astype(np.intp)
+        fu, fv = u - col, v - row
+        h00, h11 = h[row, col], h[row + 1, col + 1]
+        h01, h10 = h[row, col + 1], h[row + 1, col]  # h01 = next column (x), h10 = next row (y)
+        lower = fu >= fv  # triangle (00, 01, 11) below the diagonal, (00, 10, 11) above
+        z = np.where(lower,
+                     h00 + fu * (h01 - h00) + fv * (h11 - h01),
+                     h00 + fv * (h10 - h00) + fu * (h11 - h10))
+        return np.where(inside, z, -np.inf)
 
 
 @dataclass(frozen=True)
@@ -45,40 +117,322 @@ class Terrain:
     info: dict = field(default_factory=dict)
 
     def height_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Terrain surface height (m) at world points; vectorized over any shape."""
+        """Terrain surface height (m) at world points; vectorized over any broadcastable shape.
+
+        The highest surface MuJoCo collides with above each point: ground plane (z = 0, when
+        present), box top faces, heightfield. -inf where nothing is (no ground plane).
+        """
         x = np.asarray(x, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
-        height = np.zeros(np.broadcast(x, y).shape)
+        x, y = np.broadcast_arrays(x, y)
+        height = np.full(x.shape, 0.0 if self.ground_plane else -np.inf)
         for box in self.boxes:
-            c, s = np.cos(-box.yaw_rad), np.sin(-box.yaw_rad)
-            dx, dy = x - box.center[0], y - box.center[1]
-            lx, ly = c * dx - s * dy, s * dx + c * dy
-            inside = (np.abs(lx) <= box.half_size[0]) & (np.abs(ly) <= box.half_size[1])
-            height = np.where(inside, np.maximum(height, box.center[2] + box.half_size[2]), height)
+            height = np.maximum(height, box.top_height(x, y))
+        if self.heightfield is not None:
+            height = np.maximum(height, self.heightfield.height(x, y))
         return height
 
     def description(self) -> dict:
         """JSON-friendly summary (published as the sim's terrain ground truth)."""
-        return {"kind": self.kind, "params": self.params, "seed": self.seed,
-                "stairs": self.stairs, "extent_m": self.extent_m, **self.info}
+        return _jsonable({"kind": self.kind, "params": self.params, "seed": self.seed,
+                          "stairs": self.stairs, "extent_m": self.extent_m, **self.info})
 
 
-def _flat(params: dict, rng: np.random.Generator) -> dict:
-    return {}
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
 
 
-_BUILDERS = {"flat": (_flat, {})}
-KINDS = tuple(_BUILDERS)
+# --- parameters ------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Param:
+    default: float | int
+    low: float | int
+    high: float | int
+    help: str
+    integer: bool = False
+
+
+def _validate(kind: str, schema: dict[str, Param], params: dict) -> dict:
+    unknown = sorted(set(params) - set(schema))
+    if unknown:
+        raise TerrainError(f"terrain '{kind}': unknown parameter '{unknown[0]}'; "
+                           f"known: {sorted(schema)}")
+    merged = {}
+    for name, spec in schema.items():
+        value = params.get(name, spec.default)
+        what = "an integer" if spec.integer else "a number"
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise TerrainError(f"terrain '{kind}': parameter '{name}' must be {what} in "
+                               f"[{spec.low}, {spec.high}], got {value!r}")
+        if spec.integer and float(value) != int(value):
+            raise TerrainError(f"terrain '{kind}': parameter '{name}' must be {what} in "
+                               f"[{spec.low}, {spec.high}], got {value!r}")
+        value = int(value) if spec.integer else float(value)
+        if not (spec.low <= value <= spec.high):  # also rejects NaN
+            raise TerrainError(f"terrain '{kind}': parameter '{name}' = {value} out of range "
+                               f"[{spec.low}, {spec.high}] ({spec.help})")
+        merged[name] = value
+    return merged
+
+
+# --- kinds -----------------------------------------------------------------------------------
+# Every builder gets validated params, a seeded generator and the tile extent; returns the
+# Terrain fields (boxes, heightfield, stairs, info).
+
+EXTENT_M = 8.0
+HALF_M = EXTENT_M / 2.0
+MIN_PLATFORM_M = 1.0  # room on top of a step or flight: the goal and a stopping distance
+# Paper ("Task"): spawn 0.3-1.0 m in front of the first riser, facing it.
+STEP_SPAWN_DISTANCE_M = (0.3, 1.0)
+# Paper: on the other terrains spawn in the middle, goal within a 1 m radius.
+CENTRE_GOAL_RADIUS_M = 1.0
+HFIELD_CELL_M = 0.1
+
+
+def _centre_info(**extra) -> dict:
+    return {"spawn_xy_m": (0.0, 0.0), "goal_radius_m": CENTRE_GOAL_RADIUS_M, **extra}
+
+
+def _flat(p: dict, rng: np.random.Generator) -> dict:
+    return {"info": _centre_info()}
+
+
+def _climb_info(first_riser_x_m: float, last_riser_x_m: float, top_height_m: float) -> dict:
+    return {
+        "step_x_m": first_riser_x_m,
+        "top_height_m": top_height_m,
+        "platform_start_x_m": last_riser_x_m,
+        "platform_center_x_m": (last_riser_x_m + HALF_M) / 2.0,
+        "platform_length_m": HALF_M - last_riser_x_m,
+        "spawn_distance_range_m": STEP_SPAWN_DISTANCE_M,
+        "spawn_xy_m": (first_riser_x_m - sum(STEP_SPAWN_DISTANCE_M) / 2.0, 0.0),
+        "climb_direction_xy": (1.0, 0.0),
+    }
+
+
+def _column(x_from: float, x_to: float, top_m: float) -> Box:
+    """A full-width column from the ground up to top_m between x_from and x_to."""
+    return Box(center=((x_from + x_to) / 2.0, 0.0, top_m / 2.0),
+               half_size=((x_to - x_from) / 2.0, HALF_M, top_m / 2.0))
+
+
+def _step(p: dict, rng: np.random.Generator) -> dict:
+    x0, h = p["step_x_m"], p["height_m"]
+    return {"boxes": (_column(x0, HALF_M, h),), "stairs": True,
+            "info": _climb_info(x0, x0, h)}
+
+
+def _stairs(p: dict, rng: np.random.Generator) -> dict:
+    n, riser, tread, x0 = p["num_steps"], p["riser_m"], p["tread_m"], p["first_riser_x_m"]
+    last = x0 + (n - 1) * tread
+    if HALF_M - last < MIN_PLATFORM_M:
+        raise TerrainError(
+            f"terrain 'stairs': first_riser_x_m + (num_steps - 1) * tread_m = {last:.3f} m leaves "
+            f"{HALF_M - last:.3f} m of top platform; needs >= {MIN_PLATFORM_M} m "
+            f"(tile half extent {HALF_M} m): lower first_riser_x_m, num_steps or tread_m")
+    risers = [x0 + k * tread for k in range(n)]
+    boxes = tuple(_column(risers[k], risers[k + 1] if k + 1 < n else HALF_M, (k + 1) * riser)
+                  for k in range(n))
+    info = _climb_info(x0, last, n * riser)
+    info["riser_x_m"] = tuple(risers)
+    info["step_heights_m"] = tuple((k + 1) * riser for k in range(n))
+    return {"boxes": boxes, "stairs": True, "info": info}
+
+
+SLOPE_THICKNESS_M = 0.2
+
+
+def _slope(p: dict, rng: np.random.Generator) -> dict:
+    """One tilted box whose top face rises along +x from z = 0 at the tile's -x edge."""
+    angle = math.radians(p["angle_deg"])
+    if angle == 0.0:
+        return {"info": _centre_info(angle_deg=0.0, centre_height_m=0.0)}
+    half_length = HALF_M / math.cos(angle)  # top face spans the tile in x exactly
+    # Top face centre at (0, 0, HALF*tan); the box centre lies half a thickness below it.
+    t = SLOPE_THICKNESS_M / 2.0
+    top_centre_z = HALF_M * math.tan(angle)
+    normal = (-math.sin(angle), 0.0, math.cos(angle))
+    centre = (-t * normal[0], 0.0, top_centre_z - t * normal[2])
+    box = Box(center=centre, half_size=(half_length, HALF_M, t), pitch_rad=-angle)
+    return {"boxes": (box,), "info": _centre_info(angle_deg=p["angle_deg"],
+                                                  centre_height_m=top_centre_z)}
+
+
+def _pyramid_heights(angle_deg: float, top_width_m: float, cell_m: float) -> np.ndarray:
+    n = int(round(EXTENT_M / cell_m)) + 1
+    coords = np.linspace(-HALF_M, HALF_M, n)
+    xx, yy = np.meshgrid(coords, coords)  # rows = y, columns = x
+    distance_to_rim = HALF_M - np.maximum(np.abs(xx), np.abs(yy))
+    top = (HALF_M - top_width_m / 2.0) * math.tan(math.radians(angle_deg))
+    return np.minimum(distance_to_rim * math.tan(math.radians(angle_deg)), top)
+
+
+def _pyramid_terrain(heights: np.ndarray, p: dict, extra: dict) -> dict:
+    hf = HeightField(heights_m=_quantize_like_mujoco(heights), origin_xy=(0.0, 0.0),
+                     size_xy=(EXTENT_M, EXTENT_M))
+    top = (HALF_M - p["top_width_m"] / 2.0) * math.tan(math.radians(p["angle_deg"]))
+    return {"heightfield": hf, "info": _centre_info(top_height_m=top, **extra)}
+
+
+def _quantize_like_mujoco(heights: np.ndarray) -> np.ndarray:
+    """MuJoCo stores heightfields normalised to [0, 1] in float32; keep the same values here."""
+    low, high = float(heights.min()), float(heights.max())
+    span = high - low
+    if span <= 0.0:
+        return heights.astype(np.float64)
+    normalised = ((heights - low) / span).astype(np.float32).astype(np.float64)
+    return low + normalised * span
+
+
+def _pyramid(p: dict, rng: np.random.Generator) -> dict:
+    heights = _pyramid_heights(p["angle_deg"], p["top_width_m"], p["cell_m"])
+    return _pyramid_terrain(heights, p, {})
+
+
+def _rough_pyramid(p: dict, rng: np.random.Generator) -> dict:
+    heights = _pyramid_heights(p["angle_deg"], p["top_width_m"], p["cell_m"])
+    heights = heights + rng.uniform(0.0, p["noise_m"], size=heights.shape)
+    return _pyramid_terrain(heights, p, {"noise_m": p["noise_m"]})
+
+
+def _obstacles(p: dict, rng: np.random.Generator) -> dict:
+    """Random axis-aligned boxes; a square around the spawn point stays clear."""
+    if p["size_min_m"] > p["size_max_m"]:
+        raise TerrainError(f"terrain 'obstacles': size_min_m = {p['size_min_m']} must be <= "
+                           f"size_max_m = {p['size_max_m']}")
+    clear = p["clear_half_width_m"]
+    boxes = []
+    if p["height_max_m"] > 0.0:
+        attempts = 0
+        while len(boxes) < p["num_obstacles"]:
+            attempts += 1
+            if attempts > 1000 * max(p["num_obstacles"], 1):
+                raise TerrainError("terrain 'obstacles': could not place num_obstacles boxes "
+                                   "outside the clear square; lower num_obstacles or "
+                                   "clear_half_width_m")
+            sx, sy = rng.uniform(p["size_min_m"], p["size_max_m"], size=2)
+            cx = rng.uniform(-HALF_M + sx / 2, HALF_M - sx / 2)
+            cy = rng.uniform(-HALF_M + sy / 2, HALF_M - sy / 2)
+            height = rng.uniform(p["height_max_m"] / 2.0, p["height_max_m"])
+            if abs(cx) < clear + sx / 2 and abs(cy) < clear + sy / 2:
+                continue
+            boxes.append(Box(center=(cx, cy, height / 2.0),
+                             half_size=(sx / 2.0, sy / 2.0, height / 2.0)))
+    return {"boxes": tuple(boxes), "info": _centre_info(height_max_m=p["height_max_m"])}
+
+
+_PYRAMID_SCHEMA = {
+    "angle_deg": Param(5.0, 0.0, 8.5, "side slope of the pyramid (paper: 0-8.5 deg)"),
+    "top_width_m": Param(1.0, 0.5, 4.0, "side of the flat top around the spawn point"),
+    "cell_m": Param(HFIELD_CELL_M, 0.05, 0.2, "heightfield grid spacing (noise wavelength)"),
+}
+
+_KINDS: dict[str, tuple[Callable[[dict, np.random.Generator], dict], dict[str, Param]]] = {
+    "flat": (_flat, {}),
+    "step": (_step, {
+        "height_m": Param(0.14, 0.05, 0.30, "riser height of the single step"),
+        "step_x_m": Param(0.0, -2.0, 2.0, "x of the riser; room before and after >= 2 m"),
+    }),
+    "stairs": (_stairs, {
+        "num_steps": Param(5, 1, 10, "number of risers in the flight", integer=True),
+        "riser_m": Param(0.12, 0.03, 0.20, "height of each riser"),
+        "tread_m": Param(0.5, 0.25, 1.0, "depth of each tread; >= 0.25 m fits a 0.2 m wheel"),
+        "first_riser_x_m": Param(-1.0, -3.0, 2.0, "x of the first riser"),
+    }),
+    "slope": (_slope, {
+        "angle_deg": Param(5.0, 0.0, 8.5, "incline rising along +x (paper: 0-8.5 deg)"),
+    }),
+    "pyramid": (_pyramid, dict(_PYRAMID_SCHEMA)),
+    "rough_pyramid": (_rough_pyramid, {
+        **_PYRAMID_SCHEMA,
+        "noise_m": Param(0.03, 0.0, 0.05, "uniform height noise per grid point (paper: <= 5 cm)"),
+    }),
+    "obstacles": (_obstacles, {
+        "height_max_m": Param(0.06, 0.0, 0.10, "tallest obstacle; heights uniform in [max/2, max]"),
+        "size_min_m": Param(1.0, 1.0, 2.0, "smallest obstacle side (paper: 1-2 m)"),
+        "size_max_m": Param(2.0, 1.0, 2.0, "largest obstacle side (paper: 1-2 m)"),
+        "num_obstacles": Param(16, 0, 40, "number of boxes on the tile", integer=True),
+        "clear_half_width_m": Param(0.5, 0.0, 1.5, "half side of the obstacle-free spawn square"),
+    }),
+}
+KINDS = tuple(_KINDS)
+
+
+def terrain_parameters(kind: str) -> dict[str, Param]:
+    """The parameter schema of a kind (defaults, ranges, help)."""
+    if kind not in _KINDS:
+        raise TerrainError(f"terrain kind '{kind}' unknown; known: {list(KINDS)}")
+    return dict(_KINDS[kind][1])
 
 
 def make_terrain(kind: str, seed: int = 0, **params) -> Terrain:
-    if kind not in _BUILDERS:
+    if kind not in _KINDS:
         raise TerrainError(f"terrain kind '{kind}' unknown; known: {list(KINDS)}")
-    builder, defaults = _BUILDERS[kind]
-    unknown = sorted(set(params) - set(defaults))
-    if unknown:
-        raise TerrainError(f"terrain '{kind}': unknown parameter '{unknown[0]}'; "
-                           f"known: {sorted(defaults)}")
-    merged = {**defaults, **params}
-    built = builder(merged, np.random.default_rng(seed))
-    return Terrain(kind=kind, params=merged, seed=seed, **built)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise TerrainError(f"terrain '{kind}': seed must be a non-negative integer, got {seed!r}")
+    builder, schema = _KINDS[kind]
+    merged = _validate(kind, schema, params)
+    built = builder(merged, np.random.default_rng(int(seed)))
+    return Terrain(kind=kind, params=merged, seed=int(seed), extent_m=EXTENT_M, **built)
+
+
+# --- curriculum ------------------------------------------------------------------------------
+# Paper ("Terrains and curriculum"): 6 columns x 12 rows of rising difficulty. The stairs
+# columns hold one step in the first half of the rows and flights of five in the second half.
+
+CURRICULUM_COLUMNS = ("stairs", "stairs", "slope", "obstacles", "pyramid", "rough_pyramid")
+CURRICULUM_NUM_LEVELS = 12
+STEP_HEIGHT_RAMP_M = (0.05, 0.30)
+STAIRS_RISER_RAMP_M = (0.05, 0.20)
+STAIRS_NUM_STEPS = 5
+ANGLE_RAMP_DEG = (0.0, 8.5)
+ROUGH_NOISE_RAMP_M = (0.0, 0.05)
+OBSTACLE_HEIGHT_RAMP_M = (0.0, 0.10)
+
+
+def _ramp(bounds: tuple[float, float], index: int, count: int) -> float:
+    fraction = index / (count - 1) if count > 1 else 1.0
+    value = bounds[0] * (1.0 - fraction) + bounds[1] * fraction
+    return min(max(value, min(bounds)), max(bounds))  # no rounding past the validated range
+
+
+def terrain_for_level(column_kind: str, level: int, num_levels: int = CURRICULUM_NUM_LEVELS,
+                      seed: int = 0) -> Terrain:
+    """The terrain of one curriculum cell; level 0 is the easiest row."""
+    if column_kind not in set(CURRICULUM_COLUMNS):
+        raise TerrainError(f"curriculum column '{column_kind}' unknown; "
+                           f"known: {sorted(set(CURRICULUM_COLUMNS))}")
+    if isinstance(num_levels, bool) or not isinstance(num_levels, (int, np.integer)) \
+            or num_levels < 2:
+        raise TerrainError(f"num_levels must be an integer >= 2, got {num_levels!r}")
+    if isinstance(level, bool) or not isinstance(level, (int, np.integer)) \
+            or not 0 <= level < num_levels:
+        raise TerrainError(f"level must be an integer in [0, {num_levels - 1}], got {level!r}")
+    level, num_levels = int(level), int(num_levels)
+    if column_kind == "stairs":
+        single_rows = num_levels // 2
+        if level < single_rows:
+            return make_terrain("step", seed,
+                                height_m=_ramp(STEP_HEIGHT_RAMP_M, level, single_rows))
+        return make_terrain("stairs", seed, num_steps=STAIRS_NUM_STEPS,
+                            riser_m=_ramp(STAIRS_RISER_RAMP_M, level - single_rows,
+                                          num_levels - single_rows))
+    angle = _ramp(ANGLE_RAMP_DEG, level, num_levels)
+    if column_kind == "slope":
+        return make_terrain("slope", seed, angle_deg=angle)
+    if column_kind == "pyramid":
+        return make_terrain("pyramid", seed, angle_deg=angle)
+    if column_kind == "rough_pyramid":
+        return make_terrain("rough_pyramid", seed, angle_deg=angle,
+                            noise_m=_ramp(ROUGH_NOISE_RAMP_M, level, num_levels))
+    return make_terrain("obstacles", seed,
+                        height_max_m=_ramp(OBSTACLE_HEIGHT_RAMP_M, level, num_levels))

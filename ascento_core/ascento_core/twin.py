@@ -1,4 +1,9 @@
-"""Build the MuJoCo model of the robot twin standing on a terrain (sim node and training)."""
+"""Build the MuJoCo model of the robot twin standing on a terrain (sim node and training).
+
+Terrain geoms take the MJCF's default class ``terrain`` (contact type, friction, colour), so
+the robot model stays the one source of contact parameters; ``friction`` overrides the sliding
+friction of every terrain geom (domain randomisation, the critic's friction input).
+"""
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,35 +12,68 @@ import mujoco
 import numpy as np
 
 from ascento_core.paths import robot_model_path
-from ascento_core.terrain import Terrain
+from ascento_core.terrain import Terrain, TerrainError
+
+TERRAIN_CLASS = "terrain"
+HFIELD_BASE_THICKNESS_M = 0.1  # solid below the heightfield's lowest point (no tunnelling)
+MIN_HFIELD_SPAN_M = 1e-3  # MuJoCo needs a positive elevation size even for a flat grid
+MAX_SLIDING_FRICTION = 5.0
 
 
-def build_twin_spec(terrain: Terrain, robot_xml: Path | None = None) -> mujoco.MjSpec:
+def terrain_geom_names(model: mujoco.MjModel) -> list[str]:
+    """Names of the geoms build_twin added for the terrain (ground, boxes, heightfield)."""
+    names = [model.geom(i).name for i in range(model.ngeom)]
+    return [n for n in names if n == "ground" or n.startswith("terrain_")]
+
+
+def build_twin_spec(terrain: Terrain, robot_xml: Path | None = None,
+                    friction: float | None = None) -> mujoco.MjSpec:
     spec = mujoco.MjSpec.from_file(str(robot_xml or robot_model_path()))
+    terrain_default = spec.find_default(TERRAIN_CLASS)
+    if terrain_default is None:
+        raise TerrainError(f"robot model {robot_xml or robot_model_path()} has no default class "
+                           f"'{TERRAIN_CLASS}' for terrain geoms")
+    if friction is not None:
+        friction = float(friction)
+        if not 0.0 < friction <= MAX_SLIDING_FRICTION:  # also rejects NaN
+            raise TerrainError(f"friction = {friction} out of range (0, {MAX_SLIDING_FRICTION}]")
     world = spec.worldbody
     half = terrain.extent_m / 2.0
+    added = []
     if terrain.ground_plane:
-        world.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[half, half, 0.05],
-                       contype=0, conaffinity=1, material="grid")
+        added.append(world.add_geom(default=terrain_default, name="ground",
+                                    type=mujoco.mjtGeom.mjGEOM_PLANE, size=[half, half, 0.05],
+                                    material="grid"))
     for index, box in enumerate(terrain.boxes):
-        world.add_geom(name=f"terrain_box_{index}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                       size=list(box.half_size), pos=list(box.center),
-                       quat=[np.cos(box.yaw_rad / 2), 0.0, 0.0, np.sin(box.yaw_rad / 2)],
-                       contype=0, conaffinity=1, rgba=[0.55, 0.55, 0.5, 1.0])
+        added.append(world.add_geom(default=terrain_default, name=f"terrain_box_{index}",
+                                    type=mujoco.mjtGeom.mjGEOM_BOX, size=list(box.half_size),
+                                    pos=list(box.center), quat=list(box.quat_wxyz())))
     if terrain.heightfield is not None:
         hf = terrain.heightfield
         heights = np.asarray(hf.heights_m, dtype=np.float64)
+        if heights.ndim != 2 or min(heights.shape) < 2 or not np.all(np.isfinite(heights)):
+            raise TerrainError(f"heightfield needs a finite (nrow >= 2, ncol >= 2) grid, "
+                               f"got shape {heights.shape}")
         low, high = float(heights.min()), float(heights.max())
-        span = max(high - low, 1e-3)
-        base_thickness = 0.1
+        span = high - low
+        # MuJoCo normalises the elevation data to [0, 1] and scales it by size[2]; a flat grid
+        # stays all zeros, so any positive size gives the same surface at z = low.
+        normalised = (heights - low) / span if span > 0.0 else np.zeros_like(heights)
         spec.add_hfield(name="terrain_hfield", nrow=heights.shape[0], ncol=heights.shape[1],
-                        size=[hf.size_xy[0] / 2, hf.size_xy[1] / 2, span, base_thickness],
-                        userdata=((heights - low) / span).ravel().tolist())
-        world.add_geom(name="terrain_hfield", type=mujoco.mjtGeom.mjGEOM_HFIELD,
-                       hfieldname="terrain_hfield", pos=[hf.origin_xy[0], hf.origin_xy[1], low],
-                       contype=0, conaffinity=1, rgba=[0.55, 0.55, 0.5, 1.0])
+                        size=[hf.size_xy[0] / 2.0, hf.size_xy[1] / 2.0,
+                              max(span, MIN_HFIELD_SPAN_M), HFIELD_BASE_THICKNESS_M],
+                        userdata=normalised.ravel().tolist())
+        added.append(world.add_geom(default=terrain_default, name="terrain_hfield",
+                                    type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain_hfield",
+                                    pos=[hf.origin_xy[0], hf.origin_xy[1], low]))
+    if friction is not None:
+        for geom in added:
+            geom.friction = [friction, geom.friction[1], geom.friction[2]]
     return spec
 
 
-def build_twin(terrain: Terrain, robot_xml: Path | None = None) -> mujoco.MjModel:
-    return build_twin_spec(terrain, robot_xml).compile()
+def build_twin(terrain: Terrain, robot_xml: Path | None = None,
+               friction: float | None = None) -> mujoco.MjModel:
+    """Robot + terrain in one compiled model; the robot stands where the MJCF puts it."""
+    return build_twin_spec(terrain, robot_xml, friction).compile()
+
