@@ -1,0 +1,1 @@
+"""Joystick teleop for Ascento (pure core: joystick.py, mapping.py; ROS wrapper: node.py)."""
