@@ -1,0 +1,186 @@
+"""Absolute-deadline scheduling and loop statistics (pure: times are passed in, in ns).
+
+Deadlines are ``first + k * period`` (integers, no accumulated float error): the loop never drifts
+and a late tick does not push later ones ("sleep after compute" would make the period 20 ms +
+compute). A tick that wakes after the *following* deadline has passed skips the deadlines in
+between; each one is counted in ``missed_ticks``. A tick whose compute ends after the next
+deadline is an ``overrun``.
+"""
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+import threading
+import time
+
+import numpy as np
+
+
+class RollingStats:
+    """The last ``capacity`` samples (a ring buffer) for percentiles, plus running count/max."""
+
+    def __init__(self, capacity: int = 65536):
+        self._values = np.zeros(capacity, dtype=np.float64)
+        self._next = 0
+        self.count = 0
+        self.max = float("nan")
+
+    def add(self, value: float) -> None:
+        self._values[self._next] = value
+        self._next = (self._next + 1) % self._values.size
+        self.count += 1
+        self.max = value if not self.max >= value else self.max
+
+    def values(self) -> np.ndarray:
+        return self._values[:min(self.count, self._values.size)]
+
+    def percentile(self, q: float) -> float:
+        values = self.values()
+        return float(np.percentile(values, q)) if values.size else float("nan")
+
+    def mean(self) -> float:
+        values = self.values()
+        return float(values.mean()) if values.size else float("nan")
+
+    def summary(self, scale: float = 1.0) -> dict:
+        return {"p50": self.percentile(50) * scale, "p99": self.percentile(99) * scale,
+                "max": self.max * scale, "mean": self.mean() * scale, "count": self.count}
+
+
+class DeadlineSchedule:
+    def __init__(self, period_ns: int, first_deadline_ns: int):
+        if period_ns <= 0:
+            raise ValueError(f"period_ns must be > 0, got {period_ns}")
+        self.period_ns = int(period_ns)
+        self.next_deadline_ns = int(first_deadline_ns)
+        self.ticks = 0
+        self.missed_ticks = 0
+        self.overruns = 0
+
+    @staticmethod
+    def aligned(now_ns: int, period_ns: int) -> int:
+        """The first period boundary (a multiple of the period on that clock) at or after now."""
+        return -(-int(now_ns) // period_ns) * period_ns
+
+    def wake(self, now_ns: int) -> tuple[int, int]:
+        """Called on waking for ``next_deadline_ns``: (deadline this tick serves, missed count).
+
+        If ``now`` is already past later deadlines, the tick serves the latest one and the
+        ones before it are counted as missed.
+        """
+        late = int(now_ns) - self.next_deadline_ns
+        missed = late // self.period_ns if late >= self.period_ns else 0
+        self.missed_ticks += missed
+        deadline = self.next_deadline_ns + missed * self.period_ns
+        self.next_deadline_ns = deadline + self.period_ns
+        self.ticks += 1
+        return deadline, missed
+
+    def done(self, now_ns: int) -> bool:
+        """Called when the tick's work is done; True (and counted) if it overran."""
+        if int(now_ns) > self.next_deadline_ns:
+            self.overruns += 1
+            return True
+        return False
+
+    def serve_stamp(self, stamp_ns: int) -> int | None:
+        """Lockstep: a sensor sample stamped ``stamp_ns`` arrived; the missed count if it is the
+        sample of the next period start (or a later one), else None (not a tick).
+
+        Period starts are the multiples of the period on the sim clock.
+        """
+        stamp_ns = int(stamp_ns)
+        if stamp_ns < self.next_deadline_ns or stamp_ns % self.period_ns != 0:
+            return None
+        missed = (stamp_ns - self.next_deadline_ns) // self.period_ns
+        self.missed_ticks += missed
+        self.next_deadline_ns = stamp_ns + self.period_ns
+        self.ticks += 1
+        return missed
+
+
+class LoopStats:
+    """Everything /diagnostics and the benchmark report about the loop."""
+
+    def __init__(self, capacity: int = 65536):
+        self.period_error_s = RollingStats(capacity)
+        self.compute_s = RollingStats(capacity)  # observation + inference + publish
+        self.inference_s = RollingStats(capacity)  # the network call alone
+        self.sensor_to_command_s = RollingStats(capacity)  # command publish - sensor stamp
+        self.tick_interval_s = RollingStats(capacity)
+        self._last_tick_s: float | None = None
+
+    def tick_started(self, now_s: float) -> None:
+        if self._last_tick_s is not None:
+            self.tick_interval_s.add(now_s - self._last_tick_s)
+        self._last_tick_s = now_s
+
+    def loop_rate_hz(self) -> float:
+        mean = self.tick_interval_s.mean()
+        return 1.0 / mean if mean > 0 else float("nan")
+
+
+def sleep_until_monotonic_ns(deadline_ns: int) -> None:
+    """Sleep until ``deadline_ns`` on CLOCK_MONOTONIC (absolute: no drift from the wake-up)."""
+    remaining = deadline_ns - time.monotonic_ns()
+    if remaining > 0:
+        # CPython >= 3.11 sleeps with clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) internally.
+        time.sleep(remaining / 1e9)
+
+
+def tune_realtime_thread(priority: int = 0) -> list[str]:
+    """Best effort for the calling thread: 1 us timer slack (default 50 us) and SCHED_FIFO.
+
+    Returns what could not be done (logged by the caller, never silently ignored).
+    """
+    notes = []
+    libc_name = ctypes.util.find_library("c")
+    try:
+        libc = ctypes.CDLL(libc_name, use_errno=True)
+        PR_SET_TIMERSLACK = 29
+        if libc.prctl(PR_SET_TIMERSLACK, ctypes.c_ulong(1000), 0, 0, 0) != 0:
+            notes.append(f"timer slack not set: errno {ctypes.get_errno()}")
+    except (OSError, AttributeError) as error:
+        notes.append(f"timer slack not set: {error}")
+    if priority > 0:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except (PermissionError, OSError) as error:
+            notes.append(f"SCHED_FIFO {priority} not set: {error}")
+    return notes
+
+
+class RealtimeLoop:
+    """A dedicated thread calling ``tick(deadline_ns, period_error_ns)`` at absolute deadlines."""
+
+    def __init__(self, period_s: float, tick, stats: LoopStats, priority: int = 0, log=print):
+        self.period_ns = int(round(period_s * 1e9))
+        self.schedule = DeadlineSchedule(
+            self.period_ns, DeadlineSchedule.aligned(time.monotonic_ns() + self.period_ns,
+                                                     self.period_ns))
+        self._tick = tick
+        self._stats = stats
+        self._priority = priority
+        self._log = log
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="policy-loop", daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self, timeout_s: float = 1.0) -> None:
+        self._stop.set()
+        self._thread.join(timeout_s)
+
+    def _run(self) -> None:
+        for note in tune_realtime_thread(self._priority):
+            self._log(f"realtime loop: {note}")
+        schedule = self.schedule
+        while not self._stop.is_set():
+            sleep_until_monotonic_ns(schedule.next_deadline_ns)
+            woke_ns = time.monotonic_ns()
+            deadline_ns, missed = schedule.wake(woke_ns)
+            self._stats.period_error_s.add((woke_ns - deadline_ns) / 1e9)
+            self._tick(deadline_ns, woke_ns)
+            schedule.done(time.monotonic_ns())

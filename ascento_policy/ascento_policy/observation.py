@@ -1,0 +1,211 @@
+"""Deployment side of the actor observation, driven by the contract alone.
+
+Messages never reach this module: the node turns ``Imu``/``JointState``/teleop messages into the
+small dataclasses below, in the contract's joint order. The vector itself is assembled by
+``ascento_core.observation`` (the function training uses), with the contract's terms, order and
+scales; this module only reconstructs the physical inputs the robot can measure:
+
+- angular velocity and projected gravity from the IMU, rotated by its mounting rotation into
+  the base frame; without an IMU orientation, gravity from the accelerometer (fallback);
+- joint positions of ``position_joint_names`` minus the contract's default pose;
+- all joint velocities as the position change over the last control period divided by the time
+  between the two samples (the paper's robot), or the measured ones;
+- the last action from memory; goal, heading, height and stair mode from teleop.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ascento_core.contract import PolicyContract
+from ascento_core.math3d import quat_multiply, quat_rotate, yaw_from_quat
+from ascento_core.observation import ActorObservationInputs, assemble, clip_norm, raw_terms
+
+
+@dataclass
+class ImuSample:
+    stamp_s: float
+    orientation_wxyz: np.ndarray | None  # world -> imu_link; None when the IMU reports none
+    angular_velocity_rad_s: np.ndarray  # (3,) imu_link frame
+    linear_acceleration_m_s2: np.ndarray  # (3,) specific force, imu_link frame
+
+
+@dataclass
+class JointSample:
+    stamp_s: float
+    position_rad: np.ndarray  # (n,) contract joint order
+    velocity_rad_s: np.ndarray  # (n,) contract joint order (NaN where not reported)
+
+
+@dataclass
+class TeleopCommand:
+    goal_xy_m: np.ndarray = field(default_factory=lambda: np.zeros(2))  # base_yaw frame
+    heading_error_rad: float = 0.0
+    height_command_m: float | None = None  # None: the robot's default base height
+    stair_mode: bool = False
+
+
+class ObservationError(ValueError):
+    """An input the observation cannot be built from (NaN/Inf, no orientation when refused)."""
+
+
+@dataclass
+class ObservationCounters:
+    height_command_clamped: int = 0
+    goal_direction_clipped: int = 0
+    orientation_fallback_used: int = 0
+    velocity_first_sample: int = 0
+
+
+def conjugate(q: np.ndarray) -> np.ndarray:
+    return np.array([q[0], -q[1], -q[2], -q[3]], dtype=np.float64)
+
+
+class ObservationBuilder:
+    def __init__(self, contract: PolicyContract, *, default_height_m: float,
+                 imu_mounting_wxyz=(1.0, 0.0, 0.0, 0.0), orientation_fallback: str = "accelerometer",
+                 joint_velocity_source: str = "contract"):
+        self.contract = contract
+        self.terms = list(contract.observation_terms)
+        self.term_names = [t.name for t in self.terms]
+        joints = list(contract.joint_names)
+        self._position_index = np.array([joints.index(j) for j in contract.position_joint_names],
+                                        dtype=int)
+        self._default_pose = np.array([contract.default_joint_positions_rad[j]
+                                       for j in contract.position_joint_names])
+        self._mount = np.asarray(imu_mounting_wxyz, dtype=np.float64)
+        self._mount_inverse = conjugate(self._mount)
+        if orientation_fallback not in ("accelerometer", "refuse"):
+            raise ValueError(f"orientation_fallback {orientation_fallback!r}")
+        self.orientation_fallback = orientation_fallback
+        source = contract.joint_velocity_source if joint_velocity_source == "contract" \
+            else joint_velocity_source
+        if source not in ("finite_difference", "measured"):
+            raise ValueError(f"joint_velocity_source {joint_velocity_source!r}")
+        self.joint_velocity_source = source
+        low, high = contract.height_command_range_m
+        self.height_range_m = (float(low), float(high))
+        self.default_height_m = float(np.clip(default_height_m, low, high))
+        self.counters = ObservationCounters()
+        self.last_projected_gravity = np.array([0.0, 0.0, -1.0])
+        self._previous_joints: JointSample | None = None
+
+    # -- inputs -------------------------------------------------------------------------------
+    def base_orientation(self, imu: ImuSample) -> tuple[np.ndarray, bool]:
+        """World -> base quaternion, and whether it came from the accelerometer fallback.
+
+        q_world_base = q_world_imu * q_imu_base. Without an orientation, only the tilt is known:
+        gravity in the base frame is minus the specific force's direction; the quaternion returned
+        then is the minimal rotation that tilts the world z axis onto it (yaw 0), which is all the
+        observation uses (projected gravity).
+        """
+        if imu.orientation_wxyz is not None:
+            return quat_multiply(np.asarray(imu.orientation_wxyz, dtype=np.float64),
+                                 self._mount_inverse), False
+        if self.orientation_fallback == "refuse":
+            raise ObservationError("IMU reports no orientation and imu.orientation_fallback is "
+                                   "'refuse'")
+        up_base = quat_rotate(self._mount, np.asarray(imu.linear_acceleration_m_s2, float))
+        norm = np.linalg.norm(up_base)
+        if not norm > 1e-6:
+            raise ObservationError("IMU reports no orientation and zero specific force: no tilt")
+        up_base = up_base / norm
+        # Rotation taking base vectors to world: it maps up_base onto world z (0, 0, 1).
+        axis = np.cross(up_base, [0.0, 0.0, 1.0])
+        cos_angle = float(np.clip(up_base[2], -1.0, 1.0))
+        sin_half = np.sqrt(max(0.0, (1.0 - cos_angle) / 2.0))
+        axis_norm = np.linalg.norm(axis)
+        if axis_norm < 1e-12:
+            return (np.array([1.0, 0.0, 0.0, 0.0]) if cos_angle > 0
+                    else np.array([0.0, 1.0, 0.0, 0.0])), True
+        axis = axis / axis_norm
+        return np.array([np.sqrt(max(0.0, (1.0 + cos_angle) / 2.0)), *(sin_half * axis)]), True
+
+    def base_angular_velocity(self, imu: ImuSample) -> np.ndarray:
+        return quat_rotate(self._mount, np.asarray(imu.angular_velocity_rad_s, dtype=np.float64))
+
+    def joint_velocities(self, joints: JointSample, period_s: float) -> np.ndarray:
+        if self.joint_velocity_source == "measured":
+            return np.asarray(joints.velocity_rad_s, dtype=np.float64)
+        previous = self._previous_joints
+        if previous is None:
+            # No earlier sample: the robot is taken as still (counted, it happens once per start).
+            self.counters.velocity_first_sample += 1
+            return np.zeros_like(joints.position_rad, dtype=np.float64)
+        dt = joints.stamp_s - previous.stamp_s
+        if not dt > 0.0:
+            dt = period_s  # the same sample twice (a skipped sensor period): no change measured
+        return (np.asarray(joints.position_rad) - previous.position_rad) / dt
+
+    def teleop_terms(self, teleop: TeleopCommand) -> tuple[np.ndarray, float, float, float]:
+        goal = np.asarray(teleop.goal_xy_m, dtype=np.float64).reshape(2)
+        clipped = clip_norm(goal, self.contract.goal_direction_clip_m)
+        if not np.allclose(clipped, goal):
+            self.counters.goal_direction_clipped += 1
+        height = self.default_height_m if teleop.height_command_m is None else teleop.height_command_m
+        low, high = self.height_range_m
+        if not low <= height <= high:
+            self.counters.height_command_clamped += 1
+            height = float(np.clip(height, low, high))
+        return clipped, float(teleop.heading_error_rad), float(height), float(bool(teleop.stair_mode))
+
+    # -- the vector ---------------------------------------------------------------------------
+    def build(self, imu: ImuSample, joints: JointSample, teleop: TeleopCommand,
+              last_action: np.ndarray, period_s: float) -> np.ndarray:
+        """The contract's observation (float32, observation_size) for this tick.
+
+        Call once per control tick: the finite-difference velocity uses the sample of the
+        previous call. Raises ObservationError on NaN/Inf inputs.
+        """
+        for what, value in (("imu.angular_velocity", imu.angular_velocity_rad_s),
+                            ("imu.linear_acceleration", imu.linear_acceleration_m_s2),
+                            ("imu.orientation", imu.orientation_wxyz),
+                            ("joint_states.position", joints.position_rad),
+                            ("last_action", last_action)):
+            if value is not None and not np.all(np.isfinite(value)):
+                raise ObservationError(f"{what} is not finite: {np.asarray(value).tolist()}")
+        quat, fallback = self.base_orientation(imu)
+        if fallback:
+            self.counters.orientation_fallback_used += 1
+        velocities = self.joint_velocities(joints, period_s)
+        if not np.all(np.isfinite(velocities)):
+            raise ObservationError(f"joint velocities are not finite: {velocities.tolist()}")
+        goal, heading, height, stair = self.teleop_terms(teleop)
+        values = [goal, heading, height, stair]
+        if not all(np.all(np.isfinite(v)) for v in values):
+            raise ObservationError(f"teleop inputs are not finite: goal {goal.tolist()}, "
+                                   f"heading {heading}, height {height}")
+        inputs = ActorObservationInputs(
+            base_angular_velocity=self.base_angular_velocity(imu)[None, :],
+            base_quat_wxyz=quat[None, :],
+            goal_direction=goal[None, :],
+            heading_error=np.array([heading]),
+            height_command=np.array([height]),
+            stair_mode=np.array([stair]),
+            joint_positions=(np.asarray(joints.position_rad)[self._position_index]
+                             - self._default_pose)[None, :],
+            joint_velocities=velocities[None, :],
+            last_action=np.asarray(last_action, dtype=np.float64)[None, :],
+        )
+        every_term = raw_terms(inputs)
+        self.last_projected_gravity = every_term["projected_gravity"][0]
+        observation = assemble({name: every_term[name] for name in self.term_names}, self.terms)
+        self._previous_joints = JointSample(joints.stamp_s, np.array(joints.position_rad, float),
+                                            np.array(joints.velocity_rad_s, float))
+        return observation[0]
+
+    def reset(self) -> None:
+        """Forget the previous joint sample (after a gap, a difference would be meaningless)."""
+        self._previous_joints = None
+
+
+def tilt_rad(projected_gravity: np.ndarray) -> float:
+    """Angle between the base z axis and up, from the projected gravity (0 when upright)."""
+    g = np.asarray(projected_gravity, dtype=np.float64)
+    return float(np.arccos(np.clip(-g[2] / max(np.linalg.norm(g), 1e-12), -1.0, 1.0)))
+
+
+def heading_error_from_quat(quat_wxyz) -> float:
+    """The heading error of a teleop goal orientation (a yaw rotation)."""
+    return float(yaw_from_quat(np.asarray(quat_wxyz, dtype=np.float64)))
