@@ -2,7 +2,9 @@
 
 Terrain geoms take the MJCF's default class ``terrain`` (contact type, friction, colour), so
 the robot model stays the one source of contact parameters; ``friction`` overrides the sliding
-friction of every terrain geom (domain randomisation, the critic's friction input).
+friction of every terrain geom (domain randomisation, the critic's friction input). Terrain geoms
+carry a higher contact priority than the robot's, so a wheel-terrain contact uses the terrain's
+friction (MuJoCo otherwise takes the larger of the two).
 """
 from __future__ import annotations
 
@@ -66,8 +68,12 @@ def build_twin_spec(terrain: Terrain, robot_xml: Path | None = None,
         added.append(world.add_geom(default=terrain_default, name="terrain_hfield",
                                     type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain_hfield",
                                     pos=[hf.origin_xy[0], hf.origin_xy[1], low]))
-    if friction is not None:
-        for geom in added:
+    # MuJoCo mixes two geoms' friction by taking the maximum unless priorities differ; the
+    # terrain outranks every robot geom so that its friction is the contact's friction.
+    priority = 1 + max((g.priority for g in spec.geoms if g not in added), default=0)
+    for geom in added:
+        geom.priority = priority
+        if friction is not None:
             geom.friction = [friction, geom.friction[1], geom.friction[2]]
     return spec
 
