@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Callable
 
 import numpy as np
@@ -92,11 +93,15 @@ class HeightField:
         u = (x - (self.origin_xy[0] - self.size_xy[0] / 2)) / dx
         v = (y - (self.origin_xy[1] - self.size_xy[1] / 2)) / dy
         inside = (u >= 0) & (u <= ncol - 1) & (v >= 0) & (v <= nrow - 1)
-        col = np.clip(np.floor(u), 0, ncol - 2).astype(np.intp)
-        row = np.clip(np.floor(v), 0, nrow - 2).astype(np.intp)
+        u = np.clip(u, 0, ncol - 1)
+        v = np.clip(v, 0, nrow - 1)
+        col = np.minimum(u.astype(np.intp), ncol - 2)  # truncation = floor for u >= 0
+        row = np.minimum(v.astype(np.intp), nrow - 2)
         fu, fv = u - col, v - row
-        h00, h11 = h[row, col], h[row + 1, col + 1]
-        h01, h10 = h[row, col + 1], h[row + 1, col]  # h01 = next column (x), h10 = next row (y)
+        flat = h.ravel()
+        corner = row * ncol + col  # gathers from the flat grid: cheaper than 2-D indexing
+        h00, h11 = flat[corner], flat[corner + (ncol + 1)]
+        h01, h10 = flat[corner + 1], flat[corner + ncol]  # h01 = next column (x), h10 = next row
         lower = fu >= fv  # triangle (00, 01, 11) below the diagonal, (00, 10, 11) above
         z = np.where(lower,
                      h00 + fu * (h01 - h00) + fv * (h11 - h01),
@@ -125,12 +130,36 @@ class Terrain:
         x = np.asarray(x, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
         x, y = np.broadcast_arrays(x, y)
+        if np.isnan(x).any() or np.isnan(y).any():
+            raise TerrainError(f"height_at: NaN in the query points ({np.isnan(x).sum()} x, "
+                               f"{np.isnan(y).sum()} y)")
         height = np.full(x.shape, 0.0 if self.ground_plane else -np.inf)
-        for box in self.boxes:
+        bounds, tilted = self._box_lookup
+        inside = np.empty(x.shape, dtype=bool)
+        scratch = np.empty(x.shape, dtype=bool)
+        for x_low, x_high, y_low, y_high, top in bounds:
+            # Upright, unrotated boxes (steps, stairs, obstacles): a bounds test, in place.
+            np.greater_equal(x, x_low, out=inside)
+            inside &= np.less_equal(x, x_high, out=scratch)
+            inside &= np.greater_equal(y, y_low, out=scratch)
+            inside &= np.less_equal(y, y_high, out=scratch)
+            np.maximum(height, top, out=height, where=inside)
+        for box in tilted:
             height = np.maximum(height, box.top_height(x, y))
         if self.heightfield is not None:
             height = np.maximum(height, self.heightfield.height(x, y))
         return height
+
+    @cached_property
+    def _box_lookup(self) -> tuple[list[tuple[float, float, float, float, float]], list[Box]]:
+        bounds, tilted = [], []
+        for box in self.boxes:
+            if box.yaw_rad == 0.0 and box.pitch_rad == 0.0:
+                (cx, cy, cz), (hx, hy, hz) = box.center, box.half_size
+                bounds.append((cx - hx, cx + hx, cy - hy, cy + hy, cz + hz))
+            else:
+                tilted.append(box)
+        return bounds, tilted
 
     def description(self) -> dict:
         """JSON-friendly summary (published as the sim's terrain ground truth)."""

@@ -68,6 +68,10 @@ def test_height_at_is_vectorized_over_any_shape():
     assert grid.shape == (17, 11)
     assert grid[3, 4] == terrain.height_at(x[3, 0], y[0, 4])
     assert terrain.height_at(0.0, 0.0).shape == ()
+    with pytest.raises(TerrainError, match="NaN"):
+        terrain.height_at(np.array([0.0, np.nan]), 0.0)
+    # Outside the tile only the ground plane is left.
+    assert terrain.height_at(100.0, -100.0) == 0.0
 
 
 def test_heightfield_triangulation_matches_mujoco_split():
