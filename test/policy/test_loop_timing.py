@@ -1,0 +1,58 @@
+"""Absolute deadlines: no drift, missed ticks and overruns counted, lockstep period starts."""
+import time
+
+import numpy as np
+
+from ascento_policy.loop_timing import DeadlineSchedule, LoopStats, RealtimeLoop, RollingStats
+
+MS = 1_000_000
+
+
+def test_deadlines_do_not_drift_with_late_wakeups():
+    s = DeadlineSchedule(20 * MS, 1000 * MS)
+    served = [s.wake((1000 + 20 * k) * MS + 3 * MS)[0] for k in range(100)]  # always 3 ms late
+    assert served == [(1000 + 20 * k) * MS for k in range(100)]
+    assert s.missed_ticks == 0 and s.next_deadline_ns == 3000 * MS
+
+
+def test_a_long_stall_skips_and_counts_deadlines():
+    s = DeadlineSchedule(20 * MS, 0)
+    s.wake(0)
+    assert s.done(25 * MS) is True  # compute ended after the next deadline (20 ms)
+    deadline, missed = s.wake(65 * MS)  # deadlines 20 and 40 passed; serve 60
+    assert (deadline, missed) == (60 * MS, 2)
+    assert s.next_deadline_ns == 80 * MS and s.missed_ticks == 2 and s.overruns == 1
+
+
+def test_aligned_start_is_a_period_multiple():
+    assert DeadlineSchedule.aligned(1_234_567_890, 20 * MS) == 1_240_000_000
+    assert DeadlineSchedule.aligned(1_240_000_000, 20 * MS) == 1_240_000_000
+
+
+def test_lockstep_ticks_only_on_period_starts():
+    s = DeadlineSchedule(20 * MS, 0)
+    stamps = [5 * MS * k for k in range(13)]  # 200 Hz samples, 0..60 ms
+    ticks = [t for t in stamps if s.serve_stamp(t) is not None]
+    assert ticks == [0, 20 * MS, 40 * MS, 60 * MS] and s.missed_ticks == 0
+    assert s.serve_stamp(60 * MS) is None  # the same period twice is not a new tick
+    assert s.serve_stamp(120 * MS) == 2 and s.missed_ticks == 2
+
+
+def test_rolling_stats_percentiles_over_the_window():
+    r = RollingStats(capacity=100)
+    for v in range(1000):
+        r.add(float(v))
+    assert r.count == 1000 and r.max == 999.0
+    assert r.percentile(50) == np.percentile(np.arange(900, 1000), 50)
+
+
+def test_realtime_loop_keeps_the_period():
+    stats = LoopStats()
+    ticks = []
+    loop = RealtimeLoop(0.005, lambda deadline, woke: ticks.append(deadline), stats)
+    loop.start()
+    time.sleep(0.2)
+    loop.stop()
+    assert len(ticks) >= 20
+    assert set(np.diff(ticks)) == {5 * MS} or loop.schedule.missed_ticks > 0
+    assert all(t % (5 * MS) == 0 for t in ticks)
