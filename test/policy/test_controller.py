@@ -105,7 +105,7 @@ def test_non_finite_action_at_runtime_goes_to_damping(torchscript_actor):
     result = tick(c, 0.02)
     assert result.state == State.DAMPING and result.command.damping
     assert [t.text for t in result.transitions] == [
-        "DAMPING: action is not finite: [0.0, nan, 0.0, 0.0, 0.0, 0.0]"]
+        "STAND_UP: policy/start", "DAMPING: action is not finite: [0.0, nan, 0.0, 0.0, 0.0, 0.0]"]
 
 
 class ExplodingNetwork:
