@@ -55,8 +55,8 @@ class Box:
     def top_height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Height of the top face above (x, y), -inf where the top face is not above the point.
 
-        Exact for the top face; on a pitched box the thin slivers above its tilted end faces
-        (under 2 cm wide for the slope kind) report -inf, so keep queries off tile edges.
+        Exact for the top face. A pitched box's tilted end faces are not reported (the slope
+        kind extends its box past the tile so that they lie outside it).
         """
         rot = self.rotation()
         normal = rot[:, 2]
@@ -278,6 +278,9 @@ def _stairs(p: dict, rng: np.random.Generator) -> dict:
 
 
 SLOPE_THICKNESS_M = 0.2
+# The slope box's top face reaches this far past the tile's x edges, so that its tilted end
+# faces (SLOPE_THICKNESS_M * sin(angle) = 3 cm wide at 8.5 deg) lie outside the tile.
+SLOPE_OVERHANG_M = 0.05
 
 
 def _slope(p: dict, rng: np.random.Generator) -> dict:
@@ -285,7 +288,7 @@ def _slope(p: dict, rng: np.random.Generator) -> dict:
     angle = math.radians(p["angle_deg"])
     if angle == 0.0:
         return {"info": _centre_info(angle_deg=0.0, centre_height_m=0.0)}
-    half_length = HALF_M / math.cos(angle)  # top face spans the tile in x exactly
+    half_length = (HALF_M + SLOPE_OVERHANG_M) / math.cos(angle)
     # Top face centre at (0, 0, HALF*tan); the box centre lies half a thickness below it.
     t = SLOPE_THICKNESS_M / 2.0
     top_centre_z = HALF_M * math.tan(angle)

@@ -48,8 +48,7 @@ def ray_heights(terrain, xs, ys):
 def test_height_at_equals_mujoco_ray_casts(kind):
     terrain = make_terrain(kind, seed=7, **HARD_PARAMS[kind])
     rng = np.random.default_rng(1)
-    # Off the tile's outer 5 cm, where a tilted slope box has its end faces.
-    lim = terrain.extent_m / 2 - 0.05
+    lim = terrain.extent_m / 2
     xs, ys = rng.uniform(-lim, lim, 400), rng.uniform(-lim, lim, 400)
     if terrain.boxes and terrain.kind != "slope":  # and right beside a vertical edge
         box = terrain.boxes[len(terrain.boxes) // 2]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ascento_core.robot import load_robot
-from ascento_core.terrain import KINDS, make_terrain
+from ascento_core.terrain import CURRICULUM_NUM_LEVELS, KINDS, make_terrain, terrain_for_level
 from ascento_core.twin import build_twin, build_twin_spec, terrain_geom_names
 
 ROBOT = load_robot()
@@ -34,9 +34,17 @@ def spawn_on(model: mujoco.MjModel, terrain) -> mujoco.MjData:
     return data
 
 
-@pytest.mark.parametrize("kind", KINDS)
-def test_twin_on_terrain_steps_stably_in_damping(kind):
-    terrain = make_terrain(kind, seed=3)
+# Every kind at its defaults, and the hardest curriculum cells.
+STABILITY_CASES = [(kind, None) for kind in KINDS] + [
+    ("stairs", 5), ("stairs", 11), ("slope", 11), ("obstacles", 11), ("pyramid", 11),
+    ("rough_pyramid", 11)]
+
+
+@pytest.mark.parametrize("kind, level", STABILITY_CASES)
+def test_twin_on_terrain_steps_stably_in_damping(kind, level):
+    terrain = (make_terrain(kind, seed=3) if level is None
+               else terrain_for_level(kind, level, CURRICULUM_NUM_LEVELS, seed=3))
+    kind = f"{terrain.kind} {terrain.params}"
     model = build_twin(terrain)
     motors_in_damping(model)
     data = spawn_on(model, terrain)
