@@ -312,7 +312,9 @@ def _pyramid_terrain(heights: np.ndarray, p: dict, extra: dict) -> dict:
     hf = HeightField(heights_m=_quantize_like_mujoco(heights), origin_xy=(0.0, 0.0),
                      size_xy=(EXTENT_M, EXTENT_M))
     top = (HALF_M - p["top_width_m"] / 2.0) * math.tan(math.radians(p["angle_deg"]))
-    return {"heightfield": hf, "info": _centre_info(top_height_m=top, **extra)}
+    grid_cell_m = EXTENT_M / (heights.shape[1] - 1)  # cell_m rounded to fit the tile
+    return {"heightfield": hf, "info": _centre_info(top_height_m=top, grid_cell_m=grid_cell_m,
+                                                    **extra)}
 
 
 def _quantize_like_mujoco(heights: np.ndarray) -> np.ndarray:

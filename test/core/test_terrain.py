@@ -214,6 +214,14 @@ def test_pyramid_slope_and_flat_top(kind):
         z = terrain.height_at(dx * x, dy * x)
         np.testing.assert_allclose(np.diff(z) / np.diff(x), -math.tan(math.radians(8.5)),
                                    atol=1e-6)
+    # Everywhere: the ideal pyramid, except where MuJoCo's cell diagonal cuts the x = -y crest.
+    g = np.linspace(-3.99, 3.99, 401)
+    xx, yy = np.meshgrid(g, g)
+    tan = math.tan(math.radians(8.5))
+    ideal = np.minimum((4.0 - np.maximum(np.abs(xx), np.abs(yy))) * tan, top)
+    deviation = terrain.height_at(xx, yy) - ideal
+    assert deviation.max() < 1e-6
+    assert deviation.min() > -terrain.info["grid_cell_m"] * tan / 2 - 1e-6
 
 
 def test_rough_pyramid_noise_is_bounded_and_present():
