@@ -20,6 +20,8 @@ from typing import Callable
 
 import numpy as np
 
+from ascento_core.math3d import quat_from_axis_angle, quat_from_yaw, quat_multiply, quat_rotate
+
 
 class TerrainError(ValueError):
     pass
@@ -34,42 +36,37 @@ class Box:
     yaw_rad: float = 0.0
     pitch_rad: float = 0.0  # positive pitch tilts the box's +x end down (right-hand rule about y)
 
-    def rotation(self) -> np.ndarray:
-        """World-from-box rotation matrix, Rz(yaw) @ Ry(pitch)."""
-        cy, sy = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
-        cp, sp = math.cos(self.pitch_rad), math.sin(self.pitch_rad)
-        rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-        ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-        return rz @ ry
-
     def quat_wxyz(self) -> tuple[float, float, float, float]:
-        qz = (math.cos(self.yaw_rad / 2), 0.0, 0.0, math.sin(self.yaw_rad / 2))
-        qy = (math.cos(self.pitch_rad / 2), 0.0, math.sin(self.pitch_rad / 2), 0.0)
-        w1, x1, y1, z1 = qz
-        w2, x2, y2, z2 = qy
-        return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-                w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-                w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)
+        """World-from-box orientation: yaw about z, then pitch about the box's y axis."""
+        quat = quat_multiply(quat_from_yaw(self.yaw_rad),
+                             quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), self.pitch_rad))
+        return tuple(float(q) for q in quat)
+
+    def rotation(self) -> np.ndarray:
+        """World-from-box rotation matrix (columns = the box's axes in the world)."""
+        return quat_rotate(np.array(self.quat_wxyz()), np.eye(3)).T
 
     def top_height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Height of the top face above (x, y), -inf where the top face is not above the point.
+        """Highest point of the box above (x, y), -inf where the box is not above the point.
 
-        Exact for the top face. A pitched box's tilted end faces are not reported (the slope
-        kind extends its box past the tile so that they lie outside it).
+        Exact for any rotation: the vertical line through (x, y) meets each of the box's three
+        slabs |axis . (p - c)| <= half in a z interval; the box's top is the least upper bound,
+        where the intervals overlap.
         """
         rot = self.rotation()
-        normal = rot[:, 2]
-        cx, cy, cz = self.center
-        hx, hy, hz = self.half_size
-        dx, dy = x - cx, y - cy
-        # Top face plane: normal . (p - c) = hz, solved for z.
-        z = cz + (hz - normal[0] * dx - normal[1] * dy) / normal[2]
-        dz = z - cz
-        local_x = rot[0, 0] * dx + rot[1, 0] * dy + rot[2, 0] * dz
-        local_y = rot[0, 1] * dx + rot[1, 1] * dy + rot[2, 1] * dz
-        inside = (np.abs(local_x) <= hx) & (np.abs(local_y) <= hy)
-        return np.where(inside, z, -np.inf)
+        dx, dy = x - self.center[0], y - self.center[1]
+        z_high = np.full(np.shape(dx), np.inf)
+        z_low = np.full(np.shape(dx), -np.inf)
+        for axis, half in zip(rot.T, self.half_size):
+            offset = axis[0] * dx + axis[1] * dy  # axis . (p - c) without the z part
+            if abs(axis[2]) < 1e-12:  # a vertical face pair bounds x/y only
+                z_high = np.where(np.abs(offset) <= half, z_high, -np.inf)
+                continue
+            a = (half - offset) / axis[2]
+            b = (-half - offset) / axis[2]
+            z_high = np.minimum(z_high, np.maximum(a, b))
+            z_low = np.maximum(z_low, np.minimum(a, b))
+        return np.where(z_low <= z_high, z_high, -np.inf) + self.center[2]
 
 
 @dataclass(frozen=True)
@@ -278,8 +275,8 @@ def _stairs(p: dict, rng: np.random.Generator) -> dict:
 
 
 SLOPE_THICKNESS_M = 0.2
-# The slope box's top face reaches this far past the tile's x edges, so that its tilted end
-# faces (SLOPE_THICKNESS_M * sin(angle) = 3 cm wide at 8.5 deg) lie outside the tile.
+# The slope box's top face reaches this far past the tile's x edges, so that the incline covers
+# the whole tile and the box's tilted end faces (3 cm wide in plan at 8.5 deg) lie outside it.
 SLOPE_OVERHANG_M = 0.05
 
 

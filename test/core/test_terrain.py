@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from ascento_core.terrain import (
-    CURRICULUM_COLUMNS, KINDS, STAIRS_NUM_STEPS, Box, HeightField, TerrainError, make_terrain,
+    CURRICULUM_COLUMNS, KINDS, STAIRS_NUM_STEPS, Box, HeightField, Terrain, TerrainError,
+    make_terrain,
     terrain_for_level, terrain_parameters,
 )
 from ascento_core.twin import build_twin, terrain_geom_names
@@ -57,6 +58,19 @@ def test_height_at_equals_mujoco_ray_casts(kind):
         ys = np.concatenate([ys, rng.uniform(-1, 1, 40)])
     expected = ray_heights(terrain, xs, ys)
     np.testing.assert_allclose(terrain.height_at(xs, ys), expected, atol=1e-6)
+
+
+def test_rotated_boxes_match_mujoco():
+    # Yaw and pitch together: the same rotation reaches MuJoCo (quat) and height_at (matrix).
+    boxes = (Box(center=(0.5, -0.3, 0.1), half_size=(0.8, 0.4, 0.15), yaw_rad=0.7,
+                 pitch_rad=-0.12),
+             Box(center=(-1.0, 1.0, 0.05), half_size=(0.5, 0.3, 0.05), yaw_rad=-2.0))
+    terrain = Terrain(kind="test", params={}, seed=0, boxes=boxes)
+    rng = np.random.default_rng(3)
+    xs, ys = rng.uniform(-2.0, 2.0, 3000), rng.uniform(-2.0, 2.0, 3000)
+    expected = ray_heights(terrain, xs, ys)
+    np.testing.assert_allclose(terrain.height_at(xs, ys), expected, atol=1e-6)
+    # 3000 points put about ten on the pitched box's end face, visible from above.
 
 
 def test_height_at_is_vectorized_over_any_shape():
@@ -204,7 +218,9 @@ def test_slope_angle(angle_deg):
 @pytest.mark.parametrize("kind", ["pyramid", "rough_pyramid"])
 def test_pyramid_slope_and_flat_top(kind):
     params = {"angle_deg": 8.5, "top_width_m": 1.0}
-    terrain = make_terrain(kind, seed=3, **params, **({"noise_m": 0.0} if kind != "pyramid" else {}))
+    if kind == "rough_pyramid":
+        params["noise_m"] = 0.0  # the smooth shape underneath
+    terrain = make_terrain(kind, seed=3, **params)
     top = terrain.info["top_height_m"]
     assert top == pytest.approx((4.0 - 0.5) * math.tan(math.radians(8.5)))
     # Flat top on the centre square, slope down towards every side.
