@@ -11,16 +11,30 @@ from __future__ import annotations
 
 import argparse
 import sys
+import traceback
 from importlib.metadata import entry_points
 
 
 def _load_group(group: str, subparsers: argparse._SubParsersAction) -> list[str]:
+    """Add every plugin of ``group``. A plugin that fails to load does not take the other tools
+    down: its subcommand stays listed as unavailable and, when run, prints why and fails."""
     names = []
     for ep in sorted(entry_points(group=group), key=lambda e: e.name):
-        add_parser = ep.load()
-        add_parser(subparsers)
+        try:
+            add_parser = ep.load()
+            add_parser(subparsers)
+        except Exception:  # noqa: BLE001 - reported when the subcommand is used
+            failure = traceback.format_exc()
+            broken = subparsers.add_parser(ep.name, help=f"(unavailable: {ep.value} failed to load)")
+            broken.set_defaults(func=lambda args, failure=failure, ep=ep: _report_broken(ep, failure))
         names.append(ep.name)
     return names
+
+
+def _report_broken(ep, failure: str) -> int:
+    print(f"ascento: the '{ep.name}' command ({ep.value}) failed to load:\n{failure}",
+          file=sys.stderr)
+    return 1
 
 
 def build_parser() -> argparse.ArgumentParser:

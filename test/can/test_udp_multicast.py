@@ -63,8 +63,11 @@ def test_driver_talks_to_motors_in_another_process(multicast):
         driver.start()
         assert driver.fault is None, driver.fault
         driver.accept(JointCommand.hold(robot), now_s=time.monotonic())
-        for _ in range(100):
+        period = 1.0 / config.cycle_rate_hz
+        for _ in range(int(0.8 / period)):  # 0.8 s of paced cycles: the rotors settle in ~0.2 s
+            started = time.monotonic()
             driver.cycle()
+            time.sleep(max(0.0, period - (time.monotonic() - started)))
         assert driver.fault is None, driver.fault
         # the emulated rotors are pulled to the default pose by the motors' own PD
         legs = robot.is_position_joint
