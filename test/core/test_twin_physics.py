@@ -65,6 +65,38 @@ def test_twin_on_terrain_steps_stably_in_damping(kind, level):
     assert base_z > terrain.height_at(data.qpos[0], data.qpos[1]) + 0.05
 
 
+@pytest.mark.parametrize("kind", ["rough_pyramid", "slope", "obstacles"])
+def test_contact_surface_is_height_at(kind):
+    # What MuJoCo collides with, not only what its rays see: small spheres dropped at random
+    # points first touch the terrain at height_at of the contact point.
+    terrain = make_terrain(kind, seed=5, **({"noise_m": 0.05} if kind == "rough_pyramid" else {}))
+    spec = build_twin_spec(terrain)
+    rng = np.random.default_rng(2)
+    drops = rng.uniform(-3.5, 3.5, (24, 2))
+    for i, (x, y) in enumerate(drops):
+        body = spec.worldbody.add_body(name=f"probe_{i}",
+                                       pos=[x, y, float(terrain.height_at(x, y)) + 0.05])
+        body.add_freejoint()
+        body.add_geom(name=f"probe_{i}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.002],
+                      mass=0.01)  # robot class: collides with the terrain, not with probes
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    probes = {model.geom(f"probe_{i}").id: i for i in range(len(drops))}
+    first_touch = {}
+    for _ in range(200):
+        mujoco.mj_step(model, data)
+        for contact in data.contact[:data.ncon]:
+            probe = probes.get(int(contact.geom2), probes.get(int(contact.geom1)))
+            if probe is not None and probe not in first_touch:
+                first_touch[probe] = contact.pos.copy()
+        if len(first_touch) == len(drops):
+            break
+    assert len(first_touch) == len(drops)
+    points = np.array(list(first_touch.values()))
+    np.testing.assert_allclose(points[:, 2], terrain.height_at(points[:, 0], points[:, 1]),
+                               atol=2e-3)
+
+
 def test_twin_mass_and_default_base_height_match_robot_spec():
     root = ET.parse(ROBOT.model_path).getroot()
     geom_masses = sum(float(g.get("mass", 0.0)) for g in root.find("worldbody").iter("geom"))
