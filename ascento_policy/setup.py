@@ -34,6 +34,8 @@ setup(
     description="Runs the exported stair-climbing actor at 50 Hz behind a safety state machine.",
     license="BSD-3-Clause",
     entry_points={
-
+        "ascento.commands": ["policy = ascento_policy.cli:add_parser"],
+        "ascento.benchmarks": ["policy = ascento_policy.bench:add_parser"],
+        "console_scripts": ["policy_node = ascento_policy.node:main"],
     },
 )

@@ -80,10 +80,13 @@ class PolicyController:
                              height_command_m=height, stair_mode=teleop.stair_mode)
 
     def tick(self, now_s: float, imu: ImuSample | None, joints: JointSample | None,
-             teleop: TeleopCommand, teleop_received_s: float | None) -> TickResult:
+             teleop: TeleopCommand, teleop_received_s: float | None,
+             stamp_s: float | None = None) -> TickResult:
+        """``stamp_s``: the stamp for the command (default: the joint sample's)."""
         safety = self.safety
         phase, stop_progress = safety.teleop(now_s, teleop_received_s)
-        stamp_s = joints.stamp_s if joints is not None else now_s
+        if stamp_s is None:
+            stamp_s = joints.stamp_s if joints is not None else now_s
         observation, input_fault, tilt = None, None, None
         if imu is not None and joints is not None:
             # The observation of an inactive policy is the one of a fresh episode (no last action).

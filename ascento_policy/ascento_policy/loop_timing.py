@@ -104,6 +104,12 @@ class LoopStats:
     """Everything /diagnostics and the benchmark report about the loop."""
 
     def __init__(self, capacity: int = 65536):
+        self.capacity = capacity
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every sample (the benchmark drops its warm-up this way)."""
+        capacity = self.capacity
         self.period_error_s = RollingStats(capacity)
         self.compute_s = RollingStats(capacity)  # observation + inference + publish
         self.inference_s = RollingStats(capacity)  # the network call alone

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ascento_core.contract import PolicyContract
-from ascento_core.math3d import quat_multiply, quat_rotate, yaw_from_quat
+from ascento_core.math3d import quat_rotate, yaw_from_quat
 from ascento_core.observation import ActorObservationInputs, assemble, clip_norm, raw_terms
 
 
@@ -62,6 +62,22 @@ def conjugate(q: np.ndarray) -> np.ndarray:
     return np.array([q[0], -q[1], -q[2], -q[3]], dtype=np.float64)
 
 
+def _quat_product(a, b) -> np.ndarray:
+    """a * b for single quaternions (w, x, y, z), in plain floats: the 50 Hz path is per sample
+    and numpy's batched helpers cost more in call overhead than in arithmetic here."""
+    aw, ax, ay, az = (float(v) for v in a)
+    bw, bx, by, bz = (float(v) for v in b)
+    return np.array([aw * bw - ax * bx - ay * by - az * bz,
+                     aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw])
+
+
+def rotation_matrix(q) -> np.ndarray:
+    """The rotation matrix of unit quaternion q (w, x, y, z): v_parent = R @ v_child."""
+    return np.stack([quat_rotate(np.asarray(q, dtype=np.float64), e) for e in np.eye(3)], axis=1)
+
+
 class ObservationBuilder:
     def __init__(self, contract: PolicyContract, *, default_height_m: float,
                  imu_mounting_wxyz=(1.0, 0.0, 0.0, 0.0), orientation_fallback: str = "accelerometer",
@@ -76,6 +92,8 @@ class ObservationBuilder:
                                        for j in contract.position_joint_names])
         self._mount = np.asarray(imu_mounting_wxyz, dtype=np.float64)
         self._mount_inverse = conjugate(self._mount)
+        self._mount_matrix = rotation_matrix(self._mount)
+        self._mount_is_identity = bool(np.allclose(self._mount, [1.0, 0.0, 0.0, 0.0]))
         if orientation_fallback not in ("accelerometer", "refuse"):
             raise ValueError(f"orientation_fallback {orientation_fallback!r}")
         self.orientation_fallback = orientation_fallback
@@ -101,12 +119,13 @@ class ObservationBuilder:
         observation uses (projected gravity).
         """
         if imu.orientation_wxyz is not None:
-            return quat_multiply(np.asarray(imu.orientation_wxyz, dtype=np.float64),
-                                 self._mount_inverse), False
+            if self._mount_is_identity:
+                return np.asarray(imu.orientation_wxyz, dtype=np.float64), False
+            return _quat_product(imu.orientation_wxyz, self._mount_inverse), False
         if self.orientation_fallback == "refuse":
             raise ObservationError("IMU reports no orientation and imu.orientation_fallback is "
                                    "'refuse'")
-        up_base = quat_rotate(self._mount, np.asarray(imu.linear_acceleration_m_s2, float))
+        up_base = self._mount_matrix @ np.asarray(imu.linear_acceleration_m_s2, float)
         norm = np.linalg.norm(up_base)
         if not norm > 1e-6:
             raise ObservationError("IMU reports no orientation and zero specific force: no tilt")
@@ -123,7 +142,8 @@ class ObservationBuilder:
         return np.array([np.sqrt(max(0.0, (1.0 + cos_angle) / 2.0)), *(sin_half * axis)]), True
 
     def base_angular_velocity(self, imu: ImuSample) -> np.ndarray:
-        return quat_rotate(self._mount, np.asarray(imu.angular_velocity_rad_s, dtype=np.float64))
+        gyro = np.asarray(imu.angular_velocity_rad_s, dtype=np.float64)
+        return gyro if self._mount_is_identity else self._mount_matrix @ gyro
 
     def joint_velocities(self, joints: JointSample, period_s: float) -> np.ndarray:
         if self.joint_velocity_source == "measured":
@@ -140,9 +160,11 @@ class ObservationBuilder:
 
     def teleop_terms(self, teleop: TeleopCommand) -> tuple[np.ndarray, float, float, float]:
         goal = np.asarray(teleop.goal_xy_m, dtype=np.float64).reshape(2)
-        clipped = clip_norm(goal, self.contract.goal_direction_clip_m)
-        if not np.allclose(clipped, goal):
+        clip_m = self.contract.goal_direction_clip_m
+        if float(goal @ goal) > clip_m * clip_m:
             self.counters.goal_direction_clipped += 1
+            goal = clip_norm(goal, clip_m)
+        clipped = goal
         height = self.default_height_m if teleop.height_command_m is None else teleop.height_command_m
         low, high = self.height_range_m
         if not low <= height <= high:
@@ -158,13 +180,17 @@ class ObservationBuilder:
         Call once per control tick: the finite-difference velocity uses the sample of the
         previous call. Raises ObservationError on NaN/Inf inputs.
         """
-        for what, value in (("imu.angular_velocity", imu.angular_velocity_rad_s),
-                            ("imu.linear_acceleration", imu.linear_acceleration_m_s2),
-                            ("imu.orientation", imu.orientation_wxyz),
-                            ("joint_states.position", joints.position_rad),
-                            ("last_action", last_action)):
-            if value is not None and not np.all(np.isfinite(value)):
-                raise ObservationError(f"{what} is not finite: {np.asarray(value).tolist()}")
+        inputs_checked = (("imu.angular_velocity", imu.angular_velocity_rad_s),
+                          ("imu.linear_acceleration", imu.linear_acceleration_m_s2),
+                          ("imu.orientation", imu.orientation_wxyz),
+                          ("joint_states.position", joints.position_rad),
+                          ("last_action", last_action))
+        # One check on the fast path (a sum is finite iff every term is, barring overflow, which
+        # only sends a finite tick to the slow path that then finds nothing).
+        if not np.isfinite(sum(float(np.sum(v)) for _, v in inputs_checked if v is not None)):
+            for what, value in inputs_checked:
+                if value is not None and not np.all(np.isfinite(value)):
+                    raise ObservationError(f"{what} is not finite: {np.asarray(value).tolist()}")
         quat, fallback = self.base_orientation(imu)
         if fallback:
             self.counters.orientation_fallback_used += 1
@@ -172,8 +198,7 @@ class ObservationBuilder:
         if not np.all(np.isfinite(velocities)):
             raise ObservationError(f"joint velocities are not finite: {velocities.tolist()}")
         goal, heading, height, stair = self.teleop_terms(teleop)
-        values = [goal, heading, height, stair]
-        if not all(np.all(np.isfinite(v)) for v in values):
+        if not np.isfinite(float(goal.sum()) + heading + height):
             raise ObservationError(f"teleop inputs are not finite: goal {goal.tolist()}, "
                                    f"heading {heading}, height {height}")
         inputs = ActorObservationInputs(

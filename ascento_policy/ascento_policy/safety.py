@@ -56,7 +56,7 @@ class SensorHealth:
 
 
 FAULT_KINDS = ("estop", "stale_imu", "stale_joints", "non_finite_input", "non_finite_output",
-               "fall", "inference_error", "teleop_lost", "start_refused")
+               "fall", "inference_error", "teleop_lost", "start_refused", "joint_names_mismatch")
 
 
 @dataclass
@@ -79,6 +79,8 @@ class SafetySupervisor:
         self.counters = SafetyCounters()
         self.current_fault: str | None = "no sensor data yet"
         self.teleop_phase = TeleopPhase.ACTIVE
+        # A fault no tick can clear (joint_states names differ from the contract): DAMPING for good.
+        self.blocking_fault: str | None = None
 
     # -- helpers --------------------------------------------------------------------------------
     @property
@@ -106,6 +108,8 @@ class SafetySupervisor:
 
     def sensor_fault(self, now_s: float, health: SensorHealth) -> tuple[str, str] | None:
         """(kind, reason) of the first fault in ``health``, or None."""
+        if self.blocking_fault:
+            return "joint_names_mismatch", self.blocking_fault
         limit = self.stale_after_s
         for kind, name, stamp in (("stale_imu", "IMU", health.imu_stamp_s),
                                   ("stale_joints", "joint_states", health.joints_stamp_s)):

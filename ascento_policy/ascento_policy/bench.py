@@ -1,0 +1,189 @@
+"""``ascento bench policy``: the policy node against the sim node in realtime mode.
+
+The sim node runs as its own process (``python -m ascento_sim_bridge.node``, realtime clock); the
+policy node runs here with its realtime loop thread, a teleop heartbeat (goal_pose at 20 Hz)
+and ``auto_start``. After a warm-up the loop statistics are reset and collected for
+``--seconds``. compute = observation + inference + publish of one tick; bare inference = the
+network call alone, same ticks; period error = wake-up minus absolute deadline;
+sensor-to-command = command publish (wall) minus the stamp of the joint sample it used (the sim
+stamps realtime samples with wall time), so it includes the sample's age (sensors at 250 Hz).
+"""
+from __future__ import annotations
+
+import json
+import os
+import random
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+DEFAULT_HIDDEN = (256, 128, 64)  # ascento_train/config/train.yaml actor_hidden_dims
+WARMUP_S = 3.0
+
+
+def make_actor(folder: Path, hidden=DEFAULT_HIDDEN, seed: int = 0, kind: str = "onnx") -> Path:
+    """An MLP of the training actor's shape (TorchScript or ONNX) with a metadata.json."""
+    import torch
+
+    from ascento_core.contract import contract_for_robot
+    from ascento_core.robot import load_robot
+
+    torch.manual_seed(seed)
+    layers, width = [], 27
+    for h in hidden:
+        layers += [torch.nn.Linear(width, h), torch.nn.ELU()]
+        width = h
+    net = torch.nn.Sequential(*layers, torch.nn.Linear(width, 6)).eval()
+    with torch.no_grad():
+        for p in net.parameters():
+            p.mul_(0.1)  # small actions: the robot is commanded near its default pose
+    if kind == "onnx":
+        import warnings
+
+        path = folder / "policy.onnx"
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            torch.onnx.export(net, (torch.zeros(1, 27),), str(path), input_names=["obs"],
+                              output_names=["actions"], dynamo=False)
+    else:
+        path = folder / "policy.pt"
+        torch.jit.script(net).save(str(path))
+    contract = contract_for_robot(load_robot(), action_scale_position_rad=0.5,
+                                  action_scale_velocity_rad_s=10.0, action_clip=5.0,
+                                  control_period_s=0.02)
+    contract.training = {"note": "untrained benchmark actor", "hidden": list(hidden)}
+    contract.save(folder / "metadata.json")
+    return path
+
+
+def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
+                  log=print) -> dict:
+    import rclpy
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.experimental import EventsExecutor
+
+    from ascento_policy.node import COMMAND_QOS, build_node
+    from ascento_policy.settings import load_settings
+
+    env = dict(os.environ)
+    env.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(120, 200)))
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
+    tmp = tempfile.TemporaryDirectory(prefix="ascento_bench_policy_")
+    model_path = Path(model) if model else make_actor(Path(tmp.name), kind=kind)
+    settings = load_settings(overrides={
+        "auto_start": True, "model_path": str(model_path.resolve()),
+        # The untrained actor falls over: keep it RUNNING, so every tick does the full work.
+        "safety": {"tilt_limit_rad": 3.15}})
+    sim_seconds = seconds + WARMUP_S + 10.0
+    sim = subprocess.Popen(
+        [sys.executable, "-m", "ascento_sim_bridge.node", "--set", "clock_mode=realtime",
+         "--duration", f"{sim_seconds:.1f}"], env=env, stderr=subprocess.PIPE, text=True)
+    rclpy.init()
+    node = None
+    try:
+        node = build_node(settings)
+        teleop = rclpy.create_node("bench_teleop", context=node.context)
+        goal_pub = teleop.create_publisher(PoseStamped, "goal_pose", COMMAND_QOS)
+
+        def heartbeat():
+            msg = PoseStamped()
+            msg.header.stamp = teleop.get_clock().now().to_msg()
+            msg.pose.position.x, msg.pose.position.z = 1.0, 0.42
+            msg.pose.orientation.w = 1.0
+            goal_pub.publish(msg)
+
+        teleop.create_timer(0.05, heartbeat)
+        restarts = []
+
+        def restart():
+            # The operator's policy/start after a fault (the sim lags on a loaded machine).
+            if node.controller.safety.state.value == "DAMPING" and not node._auto_start_pending:
+                ok, message = node.request_start("bench: restart after a fault")
+                restarts.append(message)
+
+        teleop.create_timer(1.0, restart)
+        executor = EventsExecutor()
+        executor.add_node(node)
+        executor.add_node(teleop)
+        node.start_realtime_loop()
+        deadline = time.monotonic() + 30.0
+        while node.controller.safety.state.value == "DAMPING" and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        if node.controller.safety.state.value == "DAMPING":
+            raise RuntimeError(f"the policy never started: {node.controller.safety.current_fault}")
+        end_warmup = time.monotonic() + WARMUP_S
+        while time.monotonic() < end_warmup:
+            executor.spin_once(timeout_sec=0.1)
+        schedule = node.schedule
+        base = (schedule.ticks, schedule.missed_ticks, schedule.overruns)
+        node.stats.reset()
+        log(f"measuring {seconds:g} s ...")
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.1)
+        summary = node.summary()
+        node.stop_realtime_loop()
+        result = {
+            "seconds": seconds,
+            "network": node.actor.network.kind,
+            "model": str(model_path) if model else f"untrained MLP 27-{'-'.join(map(str, DEFAULT_HIDDEN))}-6",
+            "fingerprint": node.fingerprint,
+            "ticks": schedule.ticks - base[0],
+            "missed_ticks": schedule.missed_ticks - base[1],
+            "overruns": schedule.overruns - base[2],
+            **{k: summary[k] for k in (
+                "compute_ms_p50", "compute_ms_p99", "compute_ms_max", "bare_inference_ms_p50",
+                "bare_inference_ms_p99", "period_error_ms_p50", "period_error_ms_p99",
+                "period_error_ms_max", "sensor_to_command_ms_p50", "sensor_to_command_ms_p99",
+                "loop_rate_hz", "state")},
+            "restarts_after_faults": len(restarts),
+            "faults": {k: v for k, v in summary.items() if k.startswith("fault_") and v},
+        }
+        executor.shutdown()
+        teleop.destroy_node()
+    finally:
+        if node is not None:
+            node.stop_realtime_loop()
+            node.destroy_node()
+        rclpy.try_shutdown()
+        sim.terminate()
+        try:
+            _, err = sim.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            sim.kill()
+            _, err = sim.communicate()
+        tmp.cleanup()
+    for line in (err or "").splitlines():
+        if line.startswith("ascento_sim summary: "):
+            sim_summary = json.loads(line.split(": ", 1)[1])
+            result["sim"] = {k: v for k, v in sim_summary.items()
+                             if "pacing" in k or "period_error" in k or k in ("periods", "rejected_total")}
+    return result
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "policy", help="policy node vs sim node (realtime): compute, inference, period error, "
+        "missed ticks, sensor-to-command")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--seconds", type=float, default=30.0,
+                        help="measured time after a 3 s warm-up (600 for the 10-minute target)")
+    parser.add_argument("--format", choices=("onnx", "torchscript"), default="onnx",
+                        help="format of the default untrained actor")
+    parser.add_argument("--model", default=None,
+                        help="actor to run (default: an untrained MLP of the training shape)")
+    parser.set_defaults(func=_main)
+
+
+def _main(args) -> int:
+    log = (lambda text: print(text, file=sys.stderr)) if args.json else print
+    result = run_benchmark(args.seconds, args.model, args.format, log=log)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for key, value in result.items():
+            print(f"{key:28s} {value}")
+    return 0
