@@ -34,6 +34,13 @@ setup(
     description="Trains, exports and evaluates the stair-climbing actor in MuJoCo (the paper's method).",
     license="BSD-3-Clause",
     entry_points={
-
+        "ascento.commands": [
+            "train = ascento_train.train:add_parser",
+            "eval = ascento_train.evaluate:add_parser",
+            "export = ascento_train.export:add_parser",
+        ],
+        "ascento.benchmarks": [
+            "train = ascento_train.bench:add_parser",
+        ],
     },
 )

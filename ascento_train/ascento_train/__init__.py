@@ -1,0 +1,1 @@
+"""Training, export and evaluation of the stair-climbing actor (the paper method, in MuJoCo)."""

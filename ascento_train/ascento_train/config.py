@@ -1,0 +1,245 @@
+"""Training configuration schema (``config/train.yaml`` + ablation overlays), validated at startup.
+
+Every key is typed and described here; ``ascento_core.config`` rejects unknown keys, wrong types
+and failed checks naming the dotted key, before any physics is built.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from ascento_core.config import (ConfigError, field, in_range, load_config, non_negative, one_of,
+                                 positive)
+from ascento_core.config import deep_merge
+from ascento_core.paths import config_file
+
+import yaml
+
+
+def _non_negative_list(values):
+    bad = [v for v in values if v < 0]
+    return f"must all be >= 0, got {bad}" if bad else None
+
+
+def _range_pair(values):
+    if len(values) != 2 or values[0] > values[1]:
+        return f"must be [lo, hi] with lo <= hi, got {values}"
+    return None
+
+
+def _positive_range_pair(values):
+    return _range_pair(values) or (None if values[0] > 0 else "lo must be > 0")
+
+
+@dataclass
+class SimConfig:
+    control_period_s: float = field(0.02, "policy period (50 Hz in the paper)", positive)
+    physics_timestep_s: float = field(0.002, "MuJoCo timestep; must equal the robot model's "
+                                      "option timestep", positive)
+    physics_threads: int = field(2, "threads of the MuJoCo rollout pool", positive)
+    backend: str = field("mujoco_rollout", "physics backend (GPU backends implement the same "
+                         "PhysicsBackend interface)", one_of("mujoco_rollout"))
+
+    @property
+    def decimation(self) -> int:
+        return int(round(self.control_period_s / self.physics_timestep_s))
+
+    def validate(self):
+        ratio = self.control_period_s / self.physics_timestep_s
+        if abs(ratio - round(ratio)) > 1e-6:
+            return (f"control_period_s: {self.control_period_s} is not a multiple of "
+                    f"physics_timestep_s {self.physics_timestep_s}")
+        return None
+
+
+@dataclass
+class TerrainConfig:
+    columns: list[str] = field(["stairs", "stairs", "slope", "obstacles", "pyramid",
+                                "rough_pyramid"], "curriculum columns (terrain kinds), the paper's "
+                               "six; a kind the terrain module does not know fails at startup")
+    num_levels: int = field(12, "curriculum rows of rising difficulty", positive)
+    stairs_kinds: list[str] = field(["stairs"], "kinds whose terrain boolean (stair mode) is 1")
+    start_level_max: int = field(0, "envs start at a random level in [0, start_level_max]",
+                                 non_negative)
+    step_heights_m: list[float] = field([], "single-step heights for eval/explicit use, m",
+                                        _non_negative_list)
+    height_grid_resolution_m: float = field(0.02, "resolution of the cached terrain height "
+                                            "map used for scans and base height", positive)
+
+
+@dataclass
+class TaskConfig:
+    episode_length_s: float = field(6.0, "T: episode length", positive)
+    reward_window_s: float = field(2.0, "T_r: reward #1 is paid during the last T_r seconds",
+                                   positive)
+    success_radius_m: float = field(0.2, "success: base within this xy distance of the goal "
+                                    "at the end", positive)
+    demote_radius_m: float = field(0.5, "curriculum: one level down beyond this distance",
+                                   positive)
+    hold_position_fraction: float = field(0.1, "fraction of episodes whose goal is the spawn "
+                                          "(goal direction (0, 0) = hold position)", in_range(0, 1))
+    spawn_distance_to_step_m: list[float] = field([0.3, 1.0], "stairs: spawn this far before "
+                                                  "the first step", _positive_range_pair)
+    spawn_yaw_noise_rad: float = field(0.1, "stairs: spawn/goal yaw within +-this of facing "
+                                       "the step", non_negative)
+    goal_radius_m: float = field(1.0, "other terrains: goal within this radius of the spawn",
+                                 positive)
+    goal_beyond_top_edge_m: list[float] = field([0.3, 0.8], "stairs: goal this far beyond the "
+                                                "top edge", _positive_range_pair)
+    max_tilt_rad: float = field(1.05, "terminate when the base tilts more than this", positive)
+    min_base_height_m: float = field(0.15, "terminate when the base origin is lower than this "
+                                     "above the terrain", positive)
+
+
+@dataclass
+class RewardConfig:
+    position: float = field(10.0, "#1 r_position coefficient (paper 10.0)")
+    pos_bias: float = field(1.0, "#2 r_pos_bias coefficient (paper 1.0)")
+    pos_bias_switch_fraction: float = field(0.5, "#2 is turned off for good once the running "
+                                            "mean of #1 per episode reaches this fraction of "
+                                            "its best possible value", in_range(0, 1))
+    pos_bias_running_mean_episodes: int = field(200, "episodes in #2's running mean", positive)
+    stall: float = field(1.0, "#3 r_stall coefficient (paper 1.0)")
+    stall_speed_m_s: float = field(0.1, "#3 stall below this speed", positive)
+    near_goal_m: float = field(0.5, "#3 and #4 apply beyond this distance to the goal", positive)
+    face_goal: float = field(0.1, "#4 r_face_goal coefficient (paper 0.1)")
+    # Shaping (legged_gym style), per second, negative = penalty
+    upright: float = field(-2.0, "shaping: -|projected gravity xy|^2")
+    base_height: float = field(-20.0, "shaping: -(base height - height command)^2, m^2")
+    action_rate: float = field(-0.01, "shaping: -|a_t - a_{t-1}|^2")
+    joint_acceleration: float = field(-2.5e-7, "shaping: -|qdd|^2 over all joints (rad/s^2)^2")
+    joint_velocity: float = field(-1e-4, "shaping: -|qd legs|^2 (rad/s)^2")
+    torque: float = field(-1e-4, "shaping: -|tau|^2 (Nm)^2")
+    wheel_speed: float = field(-1e-4, "shaping: -|wheel speed|^2 (rad/s)^2")
+    termination: float = field(-10.0, "one-off on a fall (not on a time-out)")
+
+
+@dataclass
+class RandomizationConfig:
+    friction_range: list[float] = field([0.4, 1.0], "terrain and wheel sliding friction, uniform",
+                                        _positive_range_pair)
+    push_interval_s: float = field(3.0, "pushes at most this often", positive)
+    push_max_speed_m_s: float = field(0.5, "push: base xy velocity change of norm U(0, this)",
+                                      non_negative)
+    delay_probability: float = field(0.5, "each step, the actor sees the previous step's "
+                                     "observation with this probability (20 ms delay)",
+                                     in_range(0, 1))
+    added_base_mass_kg: list[float] = field([-1.0, 2.0], "added to the 10 kg base", _range_pair)
+    motor_strength_range: list[float] = field([0.9, 1.1], "scales every motor torque limit",
+                                              _positive_range_pair)
+    pd_gain_range: list[float] = field([0.9, 1.1], "scales leg kp/kv", _positive_range_pair)
+    observation_noise_level: float = field(1.0, "multiplies the contract's uniform noise "
+                                           "amplitudes (actor only)", non_negative)
+
+
+@dataclass
+class ActionConfig:
+    leg_scale_rad: float = field(0.5, "leg position target = default + scale * a", positive)
+    wheel_scale_rad_s: float = field(10.0, "wheel velocity target = scale * a", positive)
+    clip: float = field(3.0, "|a| clipped to this before use and feedback (counted)", positive)
+
+
+@dataclass
+class AblationConfig:
+    no_bool: bool = field(False, "ablation 'no bool': stair mode always 0")
+    no_privileged: bool = field(False, "ablation 'no privileged info': critic sees only the "
+                                "(noise-free) actor observation")
+
+
+@dataclass
+class PPOConfig:
+    num_envs: int = field(512, "parallel environments", positive)
+    num_steps_per_env: int = field(24, "rollout length per iteration", positive)
+    actor_hidden_dims: list[int] = field([256, 128, 64], "actor MLP")
+    critic_hidden_dims: list[int] = field([256, 128, 64], "critic MLP")
+    activation: str = field("elu", "MLP activation", one_of("elu", "relu", "tanh"))
+    init_noise_std: float = field(0.5, "initial action std", positive)
+    learning_rate: float = field(1e-3, "Adam learning rate (adaptive schedule)", positive)
+    num_learning_epochs: int = field(5, "PPO epochs per iteration", positive)
+    num_mini_batches: int = field(4, "PPO mini-batches", positive)
+    clip_param: float = field(0.2, "PPO clip", positive)
+    gamma: float = field(0.99, "discount", in_range(0, 1))
+    lam: float = field(0.95, "GAE lambda", in_range(0, 1))
+    entropy_coef: float = field(0.005, "entropy bonus", non_negative)
+    value_loss_coef: float = field(1.0, "value loss weight", non_negative)
+    desired_kl: float = field(0.01, "adaptive LR target KL", positive)
+    max_grad_norm: float = field(1.0, "gradient clip", positive)
+
+
+@dataclass
+class RunConfig:
+    seed: int = field(1, "seeds numpy, torch and the terrain generator")
+    max_iterations: int = field(1500, "learning iterations", positive)
+    save_interval_s: float = field(180.0, "checkpoint at most this often (and at the end)",
+                                   positive)
+    torch_threads: int = field(1, "torch intra-op threads", positive)
+
+
+@dataclass
+class TrainConfig:
+    name: str = field("ascento_stairs", "run / actor name")
+    sim: SimConfig = field(SimConfig(), "physics")
+    terrain: TerrainConfig = field(TerrainConfig(), "terrain curriculum")
+    task: TaskConfig = field(TaskConfig(), "task")
+    rewards: RewardConfig = field(RewardConfig(), "rewards")
+    randomization: RandomizationConfig = field(RandomizationConfig(), "domain randomization")
+    actions: ActionConfig = field(ActionConfig(), "action decoding")
+    ablation: AblationConfig = field(AblationConfig(), "ablation switches")
+    ppo: PPOConfig = field(PPOConfig(), "PPO (rsl_rl)")
+    run: RunConfig = field(RunConfig(), "run")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def default_config_path() -> Path:
+    return config_file("ascento_train", "train.yaml")
+
+
+def load_train_config(path: Path | None = None, overlays: list[Path] = (),
+                      overrides: dict | None = None) -> TrainConfig:
+    """train.yaml, then each overlay (deep-merged), then overrides; errors name the key."""
+    path = Path(path) if path else default_config_path()
+    data = _read_yaml(path)
+    for overlay in overlays:
+        data = deep_merge(data, _read_yaml(Path(overlay)))
+    if overrides:
+        data = deep_merge(data, overrides)
+    config = load_config(TrainConfig, data, source=str(path))
+    check_against_robot(config)
+    return config
+
+
+def _read_yaml(path: Path) -> dict:
+    try:
+        data = yaml.safe_load(Path(path).read_text()) or {}
+    except (OSError, yaml.YAMLError) as error:
+        raise ConfigError(f"{path}: cannot read: {error}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level")
+    return data
+
+
+def check_against_robot(config: TrainConfig) -> None:
+    """Cross-checks against the robot model and the terrain module (before anything is built)."""
+    from ascento_core.robot import load_robot
+    from ascento_train.tiles import known_terrain_kinds
+
+    robot = load_robot()
+    if abs(config.sim.physics_timestep_s - robot.physics_timestep_s) > 1e-12:
+        raise ConfigError(f"sim.physics_timestep_s: {config.sim.physics_timestep_s} differs from "
+                          f"the robot model's timestep {robot.physics_timestep_s}")
+    known = known_terrain_kinds()
+    for index, kind in enumerate(config.terrain.columns):
+        if kind not in known:
+            raise ConfigError(f"terrain.columns[{index}]: unknown terrain '{kind}'; known: "
+                              f"{sorted(known)}")
+    if not config.terrain.columns:
+        raise ConfigError("terrain.columns: needs at least one terrain kind")
+    if config.terrain.start_level_max >= config.terrain.num_levels:
+        raise ConfigError(f"terrain.start_level_max: {config.terrain.start_level_max} must be < "
+                          f"terrain.num_levels {config.terrain.num_levels}")
+    if config.task.reward_window_s > config.task.episode_length_s:
+        raise ConfigError("task.reward_window_s: longer than task.episode_length_s")
+    if config.ppo.num_envs * config.ppo.num_steps_per_env < config.ppo.num_mini_batches:
+        raise ConfigError("ppo.num_mini_batches: more mini-batches than samples")

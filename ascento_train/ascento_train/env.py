@@ -1,0 +1,504 @@
+"""The stair-climbing task on batched physics (rsl_rl ``VecEnv``): observations, rewards, resets,
+curriculum and domain randomization in batched numpy; physics behind ``PhysicsBackend``.
+
+The actor observation is built by ``ascento_core.observation.build_actor_observation`` (the
+policy node's code path); ``observation_from_state`` gives the same vector for one MjData.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import torch
+from tensordict import TensorDict
+
+from ascento_core.contract import contract_for_robot
+from ascento_core.math3d import (projected_gravity, quat_from_yaw, quat_multiply,
+                                 quat_rotate_inverse, wrap_angle, yaw_from_quat)
+from ascento_core.observation import (ACTOR_TERMS, ActorObservationInputs, build_actor_observation,
+                                      goal_direction, heading_error, observation_size)
+from ascento_core.robot import load_robot
+
+from ascento_train import rewards as R
+from ascento_train.config import TrainConfig
+from ascento_train.curriculum import Curriculum
+from ascento_train.physics import MujocoRolloutBackend, PhysicsBackend, sensor_layout
+from ascento_train.tiles import TileGrid
+
+# Critic terrain scan: 17 x 11 = 187 points on a 1.6 m x 1.0 m grid centred on the base,
+# in the heading frame (paper: "sampled from a 1.6 x 1.0 m grid around the robot").
+SCAN_X_M = np.linspace(-0.8, 0.8, 17)
+SCAN_Y_M = np.linspace(-0.5, 0.5, 11)
+_SX, _SY = np.meshgrid(SCAN_X_M, SCAN_Y_M, indexing="ij")
+SCAN_POINTS = np.stack([_SX.ravel(), _SY.ravel()], axis=-1)  # (187, 2)
+CONTACT_WINDOW_STEPS = 5
+
+# Privileged terms (critic only): name, size, scale (paper's Table, "Privileged Information").
+PRIVILEGED_TERMS = (
+    ("linear_velocity_x", 1, 0.25),
+    ("base_height", 1, 1.0),
+    ("relative_goal_position", 3, 1.0),
+    ("terrain_heights", len(SCAN_POINTS), 5.0),
+    ("wheel_contact_forces", 6, 0.01),
+    ("friction", 1, 1.0),
+)
+
+
+@dataclass
+class JointIndexing:
+    """Where each actuator's joint sits in qpos/qvel (actuator order is the contract order)."""
+
+    qpos: np.ndarray  # (6,)
+    qvel: np.ndarray  # (6,)
+    position_mask: np.ndarray  # (6,) bool: hips and knees
+
+    @staticmethod
+    def from_model(model: mujoco.MjModel, robot) -> "JointIndexing":
+        joints = [model.joint(name).id for name in robot.joint_names]
+        return JointIndexing(qpos=np.array([model.jnt_qposadr[j] for j in joints]),
+                             qvel=np.array([model.jnt_dofadr[j] for j in joints]),
+                             position_mask=robot.is_position_joint.copy())
+
+
+def actor_inputs(gyro, quat_wxyz, base_xy, goal_xy, goal_yaw, height_command, stair_mode,
+                 joint_positions, previous_joint_positions, last_action, control_period_s,
+                 robot) -> ActorObservationInputs:
+    """Physical inputs of the actor observation, batched; shared by training and
+    ``observation_from_state`` so that both compute the same vector."""
+    base_yaw = yaw_from_quat(quat_wxyz)
+    position_mask = robot.is_position_joint
+    return ActorObservationInputs(
+        base_angular_velocity=gyro,
+        base_quat_wxyz=quat_wxyz,
+        goal_direction=goal_direction(goal_xy, base_xy, base_yaw),
+        heading_error=heading_error(goal_yaw, base_yaw),
+        height_command=height_command,
+        stair_mode=stair_mode,
+        joint_positions=(joint_positions[:, position_mask]
+                         - robot.default_position_rad[position_mask]),
+        joint_velocities=(joint_positions - previous_joint_positions) / control_period_s,
+        last_action=last_action,
+    )
+
+
+def observation_from_state(model: mujoco.MjModel, data: mujoco.MjData, *, goal_xy, goal_yaw: float,
+                           height_command_m: float, stair_mode: float, last_action,
+                           previous_joint_positions, control_period_s: float = 0.02) -> np.ndarray:
+    """Training's actor observation (27,) for one MjData, no noise: the reference the policy
+    node's observation is checked against (joint velocity = position change over one period)."""
+    robot = load_robot()
+    idx = JointIndexing.from_model(model, robot)
+    gyro = np.asarray(data.sensor("imu_gyro").data, dtype=np.float64)[None]
+    quat = np.asarray(data.sensor("imu_quat").data, dtype=np.float64)[None]
+    q = np.asarray(data.qpos[idx.qpos], dtype=np.float64)[None]
+    inputs = actor_inputs(gyro, quat, np.asarray(data.qpos[:2])[None], np.asarray(goal_xy)[None],
+                          np.array([goal_yaw]), np.array([height_command_m]), np.array([stair_mode]),
+                          q, np.asarray(previous_joint_positions, dtype=np.float64)[None],
+                          np.asarray(last_action, dtype=np.float64)[None], control_period_s, robot)
+    return build_actor_observation(inputs)[0]
+
+
+def actor_contract(config: TrainConfig):
+    robot = load_robot()
+    return contract_for_robot(robot, action_scale_position_rad=config.actions.leg_scale_rad,
+                              action_scale_velocity_rad_s=config.actions.wheel_scale_rad_s,
+                              action_clip=config.actions.clip,
+                              control_period_s=config.sim.control_period_s)
+
+
+class DelayRandomizer:
+    """With probability p per env and step, the actor gets the previous step's observation."""
+
+    def __init__(self, probability: float, rng: np.random.Generator):
+        self.probability = float(probability)
+        self.rng = rng
+        self.previous: np.ndarray | None = None
+        self.delayed_fraction = 0.0
+
+    def apply(self, observation: np.ndarray, fresh: np.ndarray) -> np.ndarray:
+        """``fresh`` (N,) bool marks envs just reset: they have no previous observation."""
+        if self.previous is None or self.probability <= 0.0:
+            out = observation
+            self.delayed_fraction = 0.0
+        else:
+            delayed = (self.rng.random(len(observation)) < self.probability) & ~fresh
+            out = np.where(delayed[:, None], self.previous, observation)
+            self.delayed_fraction = float(delayed.mean())
+        self.previous = observation.copy()
+        return out
+
+
+class AscentoStairEnv:
+    """rsl_rl VecEnv of the position-based stair task (paper), ``num_envs`` robots."""
+
+    def __init__(self, config: TrainConfig, num_envs: int | None = None, *, seed: int | None = None,
+                 backend: PhysicsBackend | None = None, tiles: TileGrid | None = None,
+                 training: bool = True):
+        self.cfg = config
+        self.robot = load_robot()
+        self.num_envs = int(num_envs or config.ppo.num_envs)
+        self.num_actions = self.robot.num_joints
+        self.device = "cpu"
+        self.training = training
+        seed = config.run.seed if seed is None else seed
+        self.rng = np.random.default_rng(seed)
+        self.dt = config.sim.control_period_s
+        self.decimation = config.sim.decimation
+        self.max_episode_length = int(round(config.task.episode_length_s / self.dt))
+        self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long)
+        self.tiles = tiles or TileGrid(config.terrain.columns, config.terrain.num_levels,
+                                       config.terrain.stairs_kinds, seed,
+                                       config.terrain.height_grid_resolution_m)
+        self.curriculum = Curriculum(self.num_envs, self.tiles.num_columns, self.tiles.num_levels,
+                                     config.terrain.start_level_max, config.task.success_radius_m,
+                                     config.task.demote_radius_m, self.rng)
+        tile_ids = self.tiles.index(self.curriculum.columns, self.curriculum.levels)
+        self.physics = backend or MujocoRolloutBackend(self.tiles.models, tile_ids,
+                                                       config.sim.physics_threads)
+        model0 = self.tiles.models[0]
+        self.joints = JointIndexing.from_model(model0, self.robot)
+        self.sensors = sensor_layout(model0)
+        self.contract = actor_contract(config)
+        self.pos_mask = self.robot.is_position_joint
+        self.action_scale = np.where(self.pos_mask, config.actions.leg_scale_rad,
+                                     config.actions.wheel_scale_rad_s)
+        self.action_offset = np.where(self.pos_mask, self.robot.default_position_rad, 0.0)
+        self.ctrl_low = model0.actuator_ctrlrange[:, 0].copy()
+        self.ctrl_high = model0.actuator_ctrlrange[:, 1].copy()
+        self.delay = DelayRandomizer(config.randomization.delay_probability if training else 0.0,
+                                     self.rng)
+        self.noise_level = config.randomization.observation_noise_level if training else 0.0
+        best = R.position_best_episode_sum(config.rewards.position)
+        self.pos_bias_switch = R.PosBiasSwitch(best, config.rewards.pos_bias_switch_fraction,
+                                               config.rewards.pos_bias_running_mean_episodes)
+        self.counters = {"physics_resets": 0, "clipped_actions": 0, "ctrl_outside_range": 0,
+                         "falls": 0, "time_outs": 0, "off_tile": 0, "pushes": 0}
+        # Evaluation forces the stair mode of a cell (bool on/off); None = the tile's own.
+        self.stair_mode_override: float | None = None
+        self._alloc()
+        self._reset_envs(np.arange(self.num_envs))
+        self._obs = self._compute_observations(np.ones(self.num_envs, dtype=bool))
+
+    # -- buffers -------------------------------------------------------------------------------
+    def _alloc(self):
+        n = self.num_envs
+        self.goal_xy = np.zeros((n, 2))
+        self.goal_z = np.zeros(n)
+        self.goal_yaw = np.zeros(n)
+        self.spawn_xy = np.zeros((n, 2))
+        self.height_command = np.full(n, self.robot.default_base_height_m)
+        self.stair_mode = np.zeros(n)
+        self.last_action = np.zeros((n, 6))
+        self.prev_joint_pos = np.zeros((n, 6))
+        self.prev_joint_vel = np.zeros((n, 6))
+        self.step_count = np.zeros(n, dtype=np.int64)
+        self.push_timer_s = np.zeros(n)
+        self.wheel_force_history = np.zeros((n, CONTACT_WINDOW_STEPS, 6))
+        self.friction = np.ones(n)
+        self.full_episode = np.ones(n, dtype=bool)
+        self.episode_sums: dict[str, np.ndarray] = {}
+        self.hold_position = np.zeros(n, dtype=bool)
+
+    @property
+    def tile_ids(self) -> np.ndarray:
+        return self.tiles.index(self.curriculum.columns, self.curriculum.levels)
+
+    # -- resets --------------------------------------------------------------------------------
+    def _reset_envs(self, env_ids: np.ndarray):
+        if env_ids.size == 0:
+            return
+        cfg, rng, k = self.cfg, self.rng, env_ids.size
+        tile_ids = self.tile_ids[env_ids]
+        for tile in np.unique(tile_ids):
+            self.physics.set_env_model(env_ids[tile_ids == tile], int(tile))
+        rz = cfg.randomization
+        friction = rng.uniform(*rz.friction_range, size=k)
+        self.friction[env_ids] = friction
+        self.physics.randomize(env_ids, friction, rng.uniform(*rz.added_base_mass_kg, size=k),
+                               rng.uniform(*rz.motor_strength_range, size=k),
+                               rng.uniform(*rz.pd_gain_range, size=k))
+        spawn_xy, spawn_yaw, goal_xy, goal_yaw = self._sample_spawn_and_goal(tile_ids)
+        hold = rng.random(k) < cfg.task.hold_position_fraction
+        goal_xy[hold] = spawn_xy[hold]
+        goal_yaw[hold] = spawn_yaw[hold]
+        self.hold_position[env_ids] = hold
+        self.spawn_xy[env_ids] = spawn_xy
+        self.goal_xy[env_ids] = goal_xy
+        self.goal_yaw[env_ids] = goal_yaw
+        self.goal_z[env_ids] = self.tiles.heights.lookup(tile_ids, goal_xy[:, 0], goal_xy[:, 1])
+        self.height_command[env_ids] = rng.uniform(*self.robot.height_command_range_m, size=k)
+        stairs = self.tiles.stairs[tile_ids].astype(np.float64)
+        self.stair_mode[env_ids] = 0.0 if cfg.ablation.no_bool else stairs
+        if self.stair_mode_override is not None:
+            self.stair_mode[env_ids] = self.stair_mode_override
+
+        ground = self.tiles.heights.lookup(tile_ids, spawn_xy[:, 0], spawn_xy[:, 1])
+        qpos = np.zeros((k, self.physics.nq))
+        qpos[:, :2] = spawn_xy
+        qpos[:, 2] = ground + self.robot.default_base_height_m + 0.01
+        qpos[:, 3:7] = quat_from_yaw(spawn_yaw)
+        joint_q = np.tile(self.robot.default_position_rad, (k, 1))
+        joint_q[:, self.pos_mask] += rng.uniform(-0.05, 0.05, size=(k, int(self.pos_mask.sum())))
+        qpos[:, self.joints.qpos] = joint_q
+        qvel = np.zeros((k, self.physics.nv))
+        self.physics.set_state(env_ids, qpos, qvel)
+
+        self.last_action[env_ids] = 0.0
+        self.prev_joint_pos[env_ids] = joint_q
+        self.prev_joint_vel[env_ids] = 0.0
+        self.step_count[env_ids] = 0
+        self.full_episode[env_ids] = True
+        self.push_timer_s[env_ids] = rng.uniform(0.5, 1.0, size=k) * rz.push_interval_s
+        self.wheel_force_history[env_ids] = 0.0
+        for sums in self.episode_sums.values():
+            sums[env_ids] = 0.0
+
+    def _sample_spawn_and_goal(self, tile_ids):
+        """Paper: on steps/stairs spawn 0.3-1.0 m before the first riser facing it (+-0.1 rad),
+        goal on top with a heading in the same range; elsewhere spawn in the middle, goal within
+        a 1 m radius with a random heading."""
+        task, rng, k = self.cfg.task, self.rng, len(tile_ids)
+        spawn_xy = np.zeros((k, 2))
+        goal_xy = np.zeros((k, 2))
+        spawn_yaw = rng.uniform(-np.pi, np.pi, size=k)
+        goal_yaw = rng.uniform(-np.pi, np.pi, size=k)
+        for j, tile_id in enumerate(tile_ids):
+            info = self.tiles.tiles[tile_id].terrain.info
+            if "step_x_m" in info:
+                lo, hi = task.spawn_distance_to_step_m
+                spawn_xy[j] = (info["step_x_m"] - rng.uniform(lo, hi), rng.uniform(-1.0, 1.0))
+                top = info.get("platform_start_x_m", info["step_x_m"])
+                g_lo, g_hi = task.goal_beyond_top_edge_m
+                g_hi = min(g_hi, info.get("platform_length_m", g_hi + 1.0) - 0.3)
+                goal_xy[j] = (top + rng.uniform(g_lo, max(g_lo, g_hi)),
+                              spawn_xy[j, 1] + rng.uniform(-0.2, 0.2))
+                spawn_yaw[j] = rng.uniform(-task.spawn_yaw_noise_rad, task.spawn_yaw_noise_rad)
+                goal_yaw[j] = rng.uniform(-task.spawn_yaw_noise_rad, task.spawn_yaw_noise_rad)
+            else:
+                centre = np.asarray(info.get("spawn_xy_m", (0.0, 0.0)), dtype=np.float64)
+                radius = float(info.get("goal_radius_m", task.goal_radius_m))
+                spawn_xy[j] = centre
+                r = radius * np.sqrt(rng.random())
+                a = rng.uniform(-np.pi, np.pi)
+                goal_xy[j] = centre + r * np.array([np.cos(a), np.sin(a)])
+        return spawn_xy, spawn_yaw, goal_xy, goal_yaw
+
+    # -- rsl_rl VecEnv -------------------------------------------------------------------------
+    def get_observations(self) -> TensorDict:
+        return self._obs
+
+    def reset(self):
+        self._reset_envs(np.arange(self.num_envs))
+        self._obs = self._compute_observations(np.ones(self.num_envs, dtype=bool))
+        return self._obs
+
+    def randomize_episode_progress(self):
+        """Spread the first episodes over the horizon so that resets do not come in lockstep;
+        these truncated first episodes do not move the curriculum."""
+        self.step_count[:] = self.rng.integers(0, self.max_episode_length, size=self.num_envs)
+        self.full_episode[:] = False
+        self.episode_length_buf[:] = torch.from_numpy(self.step_count)
+
+    def decode_actions(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        clip = self.cfg.actions.clip
+        clipped = np.clip(actions, -clip, clip)
+        self.counters["clipped_actions"] += int(np.count_nonzero(clipped != actions))
+        ctrl = self.action_offset + self.action_scale * clipped
+        outside = (ctrl < self.ctrl_low) | (ctrl > self.ctrl_high)
+        self.counters["ctrl_outside_range"] += int(np.count_nonzero(outside))
+        return clipped, ctrl
+
+    def step(self, actions: torch.Tensor):
+        a = actions.detach().cpu().numpy().astype(np.float64)
+        a = np.where(np.isfinite(a), a, 0.0)
+        clipped, ctrl = self.decode_actions(a)
+        self.physics.step(ctrl, self.decimation)
+        self.step_count += 1
+        state = self._read_state()
+        bad = state["bad"]
+        rew, terms = self._rewards(state, clipped)
+        self.last_action = clipped
+        self.prev_joint_pos = state["joint_pos"]
+        self.prev_joint_vel = state["joint_vel"]
+
+        terminated = self._terminations(state)
+        time_out = self.step_count >= self.max_episode_length
+        done = terminated | time_out | bad
+        rew = np.where(terminated & ~time_out, rew + self.cfg.rewards.termination, rew)
+        rew = np.where(bad, 0.0, rew)
+        if bad.any():
+            self.counters["physics_resets"] += int(bad.sum())
+        extras = self._finish_episodes(done, time_out & ~terminated & ~bad, state, terms)
+        fresh = np.zeros(self.num_envs, dtype=bool)
+        done_ids = np.flatnonzero(done)
+        if done_ids.size:
+            self._reset_envs(done_ids)
+            fresh[done_ids] = True
+        self._apply_pushes()
+        self._obs = self._compute_observations(fresh)
+        self.episode_length_buf[:] = torch.from_numpy(self.step_count)
+        return (self._obs, torch.from_numpy(rew.astype(np.float32)),
+                torch.from_numpy(done.astype(np.int64)), extras)
+
+    # -- state, rewards, terminations ----------------------------------------------------------
+    def _read_state(self) -> dict:
+        qpos, qvel, sd = self.physics.qpos, self.physics.qvel, self.physics.sensordata
+        bad = ~(np.isfinite(qpos).all(1) & np.isfinite(qvel).all(1) & np.isfinite(sd).all(1))
+        bad |= np.abs(qvel).max(1) > 1e3
+        bad |= self.physics.diverged
+        qpos = np.where(bad[:, None], 0.0, qpos)
+        qvel = np.where(bad[:, None], 0.0, qvel)
+        sd = np.where(bad[:, None], 0.0, sd)
+        # Orientation and angular velocity from the state itself (= the IMU sensors after a
+        # forward pass; rollout's sensordata lags the final substep's integration by 2 ms).
+        quat = qpos[:, 3:7].copy()
+        quat[bad] = (1.0, 0.0, 0.0, 0.0)
+        base_xy = qpos[:, :2]
+        ground = self.tiles.heights.lookup(self.tile_ids, base_xy[:, 0], base_xy[:, 1])
+        joint_pos = qpos[:, self.joints.qpos]
+        joint_vel = (joint_pos - self.prev_joint_pos) / self.dt
+        force = sd[:, self.sensors.wheel_force]
+        self.wheel_force_history = np.roll(self.wheel_force_history, 1, axis=1)
+        self.wheel_force_history[:, 0] = force
+        return {"bad": bad, "qpos": qpos, "qvel": qvel, "quat": quat, "base_xy": base_xy,
+                "base_z": qpos[:, 2], "ground": ground, "height": qpos[:, 2] - ground,
+                "lin_vel_world": qvel[:, :3], "gyro": qvel[:, 3:6],
+                "joint_pos": joint_pos, "joint_vel": joint_vel,
+                "torque": sd[:, self.sensors.actuator_force],
+                "body_contacts": self.physics.sensordata_max[:, self.sensors.body_contacts],
+                "yaw": yaw_from_quat(quat)}
+
+    def _rewards(self, s: dict, action: np.ndarray):
+        rc, task, dt = self.cfg.rewards, self.cfg.task, self.dt
+        to_goal = self.goal_xy - s["base_xy"]
+        distance = np.linalg.norm(to_goal, axis=1)
+        v_xy = s["lin_vel_world"][:, :2]
+        speed = np.linalg.norm(v_xy, axis=1)
+        time_s = self.step_count * dt
+        bearing = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+        terms = {
+            "position": R.position(distance, time_s, task.episode_length_s, task.reward_window_s,
+                                   rc.position, dt),
+            "pos_bias": (R.pos_bias(v_xy, to_goal, rc.pos_bias, dt) if self.pos_bias_switch.active
+                         else np.zeros(self.num_envs)),
+            "stall": R.stall(speed, distance, rc.stall_speed_m_s, rc.near_goal_m, rc.stall, dt),
+            "face_goal": R.face_goal(wrap_angle(bearing - s["yaw"]), distance, rc.near_goal_m,
+                                     rc.face_goal, dt),
+            "upright": R.squared_norm(projected_gravity(s["quat"])[:, :2], rc.upright, dt),
+            "base_height": R.base_height(s["height"], self.height_command, rc.base_height, dt),
+            "action_rate": R.squared_norm(action - self.last_action, rc.action_rate, dt),
+            "joint_acceleration": R.squared_norm((s["joint_vel"] - self.prev_joint_vel) / dt,
+                                                 rc.joint_acceleration, dt),
+            "joint_velocity": R.squared_norm(s["joint_vel"][:, self.pos_mask], rc.joint_velocity, dt),
+            "torque": R.squared_norm(s["torque"], rc.torque, dt),
+            "wheel_speed": R.squared_norm(s["joint_vel"][:, ~self.pos_mask], rc.wheel_speed, dt),
+        }
+        # The first step after a reset has no valid previous joint velocity: no acceleration term.
+        terms["joint_acceleration"] = np.where(self.step_count <= 1, 0.0, terms["joint_acceleration"])
+        if not self.episode_sums:
+            self.episode_sums = {k: np.zeros(self.num_envs) for k in terms}
+        for name, value in terms.items():
+            self.episode_sums[name] += value
+        s["distance"] = distance
+        return sum(terms.values()), terms
+
+    def _terminations(self, s: dict) -> np.ndarray:
+        task = self.cfg.task
+        gravity_z = projected_gravity(s["quat"])[:, 2]
+        tilted = gravity_z > -np.cos(task.max_tilt_rad)
+        low = s["height"] < task.min_base_height_m
+        touching = s["body_contacts"].max(axis=1) > 0
+        limit = self.tiles.half_extent_m - 0.3
+        off = (np.abs(s["base_xy"]) > limit).any(axis=1)
+        self.counters["off_tile"] += int(off.sum())
+        return tilted | low | touching | off
+
+    def _finish_episodes(self, done, time_out, s, terms) -> dict:
+        ids = np.flatnonzero(done)
+        extras = {"log": {}}
+        if ids.size == 0:
+            return extras
+        distance = s["distance"][ids]
+        full = self.full_episode[ids] & self.training
+        fell = ~time_out[ids]
+        self.counters["falls"] += int(fell.sum())
+        self.counters["time_outs"] += int((~fell).sum())
+        # Success: within the radius at the end of a full-length episode; a fall fails.
+        final = np.where(fell, np.inf, distance)
+        if self.training:
+            self.curriculum.update(ids[full], final[full])
+        self.pos_bias_switch.update(self.episode_sums["position"][ids][~fell])
+        extras["episodes"] = {
+            "env_ids": ids, "final_distance": final, "success": final < self.cfg.task.success_radius_m,
+            "column": self.curriculum.columns[ids], "fell": fell,
+            "sums": {k: v[ids].copy() for k, v in self.episode_sums.items()},
+        }
+        return extras
+
+    def _apply_pushes(self):
+        rz = self.cfg.randomization
+        if not self.training or rz.push_max_speed_m_s <= 0.0:
+            return
+        self.push_timer_s -= self.dt
+        ids = np.flatnonzero(self.push_timer_s <= 0.0)
+        if ids.size == 0:
+            return
+        self.push_timer_s[ids] = rz.push_interval_s
+        magnitude = self.rng.uniform(0.0, rz.push_max_speed_m_s, size=ids.size)
+        angle = self.rng.uniform(-np.pi, np.pi, size=ids.size)
+        qvel = self.physics.qvel[ids].copy()
+        qvel[:, 0] += magnitude * np.cos(angle)
+        qvel[:, 1] += magnitude * np.sin(angle)
+        self.physics.set_state(ids, self.physics.qpos[ids].copy(), qvel)
+        self.counters["pushes"] += int(ids.size)
+
+    # -- observations --------------------------------------------------------------------------
+    def _compute_observations(self, fresh: np.ndarray) -> TensorDict:
+        qpos, qvel = self.physics.qpos, self.physics.qvel
+        # The imu site sits in the base frame without rotation: its gyro is the free joint's
+        # body-frame angular velocity and its framequat the base quaternion.
+        quat = qpos[:, 3:7]
+        gyro = qvel[:, 3:6]
+        base_xy = qpos[:, :2]
+        joint_pos = qpos[:, self.joints.qpos]
+        inputs = actor_inputs(gyro, quat, base_xy, self.goal_xy, self.goal_yaw, self.height_command,
+                              self.stair_mode, joint_pos, self.prev_joint_pos, self.last_action,
+                              self.dt, self.robot)
+        clean = build_actor_observation(inputs)
+        if self.noise_level > 0.0:
+            noisy = build_actor_observation(inputs, rng=self.rng, noise_level=self.noise_level)
+        else:
+            noisy = clean
+        actor = self.delay.apply(noisy, fresh)
+        if self.cfg.ablation.no_privileged:
+            critic = clean
+        else:
+            critic = np.concatenate([clean, self._privileged(qpos, quat, base_xy)], axis=1)
+        return TensorDict({"policy": torch.from_numpy(actor),
+                           "critic": torch.from_numpy(critic.astype(np.float32))},
+                          batch_size=[self.num_envs])
+
+    def _privileged(self, qpos, quat, base_xy) -> np.ndarray:
+        tile_ids = self.tile_ids
+        yaw = yaw_from_quat(quat)
+        heading = quat_from_yaw(yaw)
+        lin_vel_base = quat_rotate_inverse(quat, self.physics.qvel[:, :3])
+        ground = self.tiles.heights.lookup(tile_ids, base_xy[:, 0], base_xy[:, 1])
+        rel_goal = np.stack([self.goal_xy[:, 0] - base_xy[:, 0], self.goal_xy[:, 1] - base_xy[:, 1],
+                             self.goal_z - ground], axis=1)
+        rel_goal_heading = quat_rotate_inverse(heading, rel_goal)
+        c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+        px = base_xy[:, :1] + c * SCAN_POINTS[:, 0] - s * SCAN_POINTS[:, 1]
+        py = base_xy[:, 1:] + s * SCAN_POINTS[:, 0] + c * SCAN_POINTS[:, 1]
+        scan = np.clip(self.tiles.heights.lookup(tile_ids, px, py) - ground[:, None], -1.0, 1.0)
+        forces = self.wheel_force_history.mean(axis=1)
+        parts = [lin_vel_base[:, :1], (qpos[:, 2] - ground)[:, None], rel_goal_heading, scan,
+                 forces, self.friction[:, None]]
+        return np.concatenate([p * scale for p, (_, _, scale) in zip(parts, PRIVILEGED_TERMS)],
+                              axis=1)
+
+    @property
+    def critic_size(self) -> int:
+        extra = 0 if self.cfg.ablation.no_privileged else sum(t[1] for t in PRIVILEGED_TERMS)
+        return observation_size(ACTOR_TERMS) + extra

@@ -1,0 +1,254 @@
+"""``ascento eval --policy DIR``: the paper's protocol, headless and vectorized.
+
+Cells: single steps of 14/18/22/26/30 cm and "other terrains" (the non-stairs curriculum columns,
+all levels), each with stair mode on and off; ``--trials`` episodes per cell (2000 default), one
+robot per trial, success = base within 20 cm of the goal at the end of the 6 s episode. The
+actor runs from its exported TorchScript file and metadata, as deployed: no observation noise,
+no pushes, no delay; friction, mass and motor strength are drawn from the training ranges.
+Prints one JSON object (``cells``), writes eval.json, eval.md (paper's table) and eval.png.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import struct
+import sys
+import time
+import zlib
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ascento_core.contract import ContractError
+from ascento_core.terrain import make_terrain
+
+STEP_HEIGHTS_M = (0.14, 0.18, 0.22, 0.26, 0.30)
+PAPER_ASCENTO = {  # Table "Simulation Results for Step Climbing", Ascento rows, %
+    "bool on": [87.6, 82.3, 69.4, 31.4, 1.4, 97.7],
+    "bool off": [23.2, 18.6, 9.6, 0.1, 0.0, 98.1],
+}
+TRAINED_MAX_STEP_M = 0.22  # heights above this are marked * (higher than trained on, as in the paper)
+
+
+class EvalTiles:
+    """A TileGrid-compatible set of tiles for one evaluation cell."""
+
+    def __init__(self, terrains, stairs_flags, height_resolution_m: float):
+        from ascento_train.physics import build_training_spec
+        from ascento_train.tiles import HeightMaps, Tile
+
+        self.columns = ["eval"]
+        self.num_columns = 1
+        self.num_levels = len(terrains)
+        self.tiles = [Tile(0, i, t.kind, t, bool(s)) for i, (t, s) in
+                      enumerate(zip(terrains, stairs_flags))]
+        self.models = [build_training_spec(t).compile() for t in terrains]
+        self.heights = HeightMaps(list(terrains), height_resolution_m)
+        self.stairs = np.array([bool(s) for s in stairs_flags])
+        self.half_extent_m = self.heights.half_extent_m
+
+    def index(self, column, level):
+        return np.asarray(level)
+
+
+def cell_terrains(config, terrain: str, height_m: float | None, seed: int):
+    from ascento_train.tiles import tile_terrain
+
+    if terrain == "step":
+        return [make_terrain("step", seed, height_m=height_m)], [True]
+    kinds = [k for k in config.terrain.columns if k not in config.terrain.stairs_kinds]
+    terrains = [tile_terrain(k, level, config.terrain.num_levels, seed + 17 * level)
+                for k in sorted(set(kinds)) for level in range(config.terrain.num_levels)]
+    return terrains, [False] * len(terrains)
+
+
+def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None,
+                  stair_mode: bool, trials: int, seed: int) -> dict:
+    from ascento_train.env import AscentoStairEnv
+
+    terrains, stairs = cell_terrains(config, terrain, height_m, seed)
+    tiles = EvalTiles(terrains, stairs, config.terrain.height_grid_resolution_m)
+    env = AscentoStairEnv(config, trials, seed=seed, tiles=tiles, training=False)
+    # Spread trials evenly over the cell's tiles (levels of the one column).
+    env.curriculum.levels[:] = np.arange(trials) % len(terrains)
+    env.stair_mode_override = 1.0 if stair_mode else 0.0
+    env.reset()
+    obs = env.get_observations()["policy"]
+    result = np.full(trials, np.nan)
+    fell = np.zeros(trials, dtype=bool)
+    clip = contract.action_clip
+    t0 = time.monotonic()
+    with torch.inference_mode():
+        for _ in range(env.max_episode_length):
+            actions = torch.clamp(policy(obs), -clip, clip)
+            obs_td, _, _, extras = env.step(actions)
+            obs = obs_td["policy"]
+            episodes = extras.get("episodes")
+            if episodes is not None:
+                ids = episodes["env_ids"]
+                first = np.isnan(result[ids])
+                result[ids[first]] = episodes["final_distance"][first]
+                fell[ids[first]] = episodes["fell"][first]
+            if not np.isnan(result).any():
+                break
+    success = result < config.task.success_radius_m
+    return {"terrain": "single_step" if terrain == "step" else "other_terrains",
+            "height_m": height_m, "stair_mode": bool(stair_mode), "trials": int(trials),
+            "success_rate": float(success.mean()), "fall_rate": float(fell.mean()),
+            "median_final_distance_m": float(np.median(np.where(np.isfinite(result), result, 99.0))),
+            "wall_s": round(time.monotonic() - t0, 2)}
+
+
+def evaluation_config(contract):
+    from ascento_core.config import load_config
+    from ascento_train.config import TrainConfig, load_train_config
+
+    recorded = contract.training.get("config") if isinstance(contract.training, dict) else None
+    config = load_config(TrainConfig, recorded) if recorded else load_train_config()
+    # Deployment conditions: the actor decodes with the contract's scales; the ablation switch
+    # "no bool" is replaced by the cell's stair mode.
+    config.actions.leg_scale_rad = next(a["scale"] for a in contract.actions if a["kind"] == "position")
+    config.actions.wheel_scale_rad_s = next(a["scale"] for a in contract.actions if a["kind"] == "velocity")
+    config.actions.clip = contract.action_clip
+    config.ablation.no_bool = False
+    config.task.hold_position_fraction = 0.0
+    return config
+
+
+def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
+                 heights=STEP_HEIGHTS_M, include_other: bool = True, stair_modes=(True, False),
+                 progress=None) -> dict:
+    from ascento_train.export import load_exported
+
+    torch.set_num_threads(1)
+    policy, contract = load_exported(policy_dir)
+    config = evaluation_config(contract)
+    cells = []
+    for mode in stair_modes:
+        for h in heights:
+            cells.append(evaluate_cell(policy, contract, config, "step", float(h), mode, trials, seed))
+            if progress:
+                progress(cells[-1])
+        if include_other:
+            cells.append(evaluate_cell(policy, contract, config, "other", None, mode, trials, seed))
+            if progress:
+                progress(cells[-1])
+    return {"policy": str(policy_dir), "fingerprint": contract.fingerprint, "trials": trials,
+            "seed": seed, "success_radius_m": config.task.success_radius_m, "cells": cells}
+
+
+def markdown_table(result: dict, name: str = "") -> str:
+    heights = sorted({c["height_m"] for c in result["cells"] if c["height_m"] is not None})
+    header = ["Ascento" + (f" ({name})" if name else "")] + [
+        ("*" if h > TRAINED_MAX_STEP_M + 1e-9 else "") + f"{round(h * 100)} cm" for h in heights] + \
+        ["other terrains"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for mode in (True, False):
+        row = [f"bool {'on' if mode else 'off'}"]
+        for h in heights:
+            cell = next((c for c in result["cells"] if c["stair_mode"] == mode and c["height_m"] == h), None)
+            row.append("-" if cell is None else f"{100 * cell['success_rate']:.1f}")
+        other = next((c for c in result["cells"] if c["stair_mode"] == mode and c["height_m"] is None), None)
+        row.append("-" if other is None else f"{100 * other['success_rate']:.1f}")
+        lines.append("| " + " | ".join(row) + " |")
+    for label, values in PAPER_ASCENTO.items():
+        lines.append(f"| paper, {label} | " + " | ".join(f"{v:.1f}" for v in values) + " |")
+    trials = result["trials"]
+    lines.append("")
+    lines.append(f"Success rate in %, {trials} trials per cell, success = base within "
+                 f"{100 * result['success_radius_m']:.0f} cm of the goal after 6 s. "
+                 "* = higher than the single steps this actor trained on climbing (paper's mark). "
+                 "Paper rows: the paper's Ascento results (Isaac Gym, 5k iterations x 4096 robots).")
+    return "\n".join(lines) + "\n"
+
+
+def write_png_bars(path: Path, groups: list[tuple[str, list[float]]], width=640, height=320) -> None:
+    """A dependency-free bar chart (no matplotlib in the lock): one group per cell, bars = modes."""
+    img = np.full((height, width, 3), 255, dtype=np.uint8)
+    margin, n = 30, len(groups)
+    colors = [(40, 110, 200), (230, 120, 30), (120, 120, 120), (60, 170, 80)]
+    img[height - margin, margin:width - margin] = 0
+    img[margin:height - margin, margin] = 0
+    for frac in (0.25, 0.5, 0.75, 1.0):
+        y = int(height - margin - frac * (height - 2 * margin))
+        img[y, margin:width - margin:4] = 180
+    slot = (width - 2 * margin) / max(n, 1)
+    for g, (_, values) in enumerate(groups):
+        bw = slot * 0.8 / max(len(values), 1)
+        for k, v in enumerate(values):
+            if v is None or not np.isfinite(v):
+                continue
+            x0 = int(margin + g * slot + slot * 0.1 + k * bw)
+            top = int(height - margin - v * (height - 2 * margin))
+            img[top:height - margin, x0:int(x0 + bw) - 1] = colors[k % len(colors)]
+    raw = b"".join(b"\x00" + img[y].tobytes() for y in range(height))
+
+    def chunk(tag, data):
+        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
+
+    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)) + \
+        chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b"")
+    Path(path).write_bytes(png)
+
+
+def write_outputs(policy_dir: Path, result: dict, name: str) -> None:
+    policy_dir = Path(policy_dir)
+    (policy_dir / "eval.json").write_text(json.dumps(result, indent=2) + "\n")
+    (policy_dir / "eval.md").write_text(f"# Evaluation of {name}\n\n" + markdown_table(result, name)
+                                        + "\nPlot: eval.png (groups = cells left to right: "
+                                        "step heights then other terrains; blue = bool on, "
+                                        "orange = bool off; grid lines at 25/50/75/100 %).\n")
+    heights = sorted({c["height_m"] for c in result["cells"] if c["height_m"] is not None})
+    groups = []
+    for h in heights + [None]:
+        values = []
+        for mode in (True, False):
+            cell = next((c for c in result["cells"] if c["stair_mode"] == mode and c["height_m"] == h), None)
+            values.append(cell["success_rate"] if cell else float("nan"))
+        groups.append((str(h), values))
+    write_png_bars(policy_dir / "eval.png", groups)
+
+
+def run(args) -> int:
+    def progress(cell):
+        if not args.json:
+            print(f"[eval] {cell['terrain']} h={cell['height_m']} stair_mode={cell['stair_mode']}: "
+                  f"{100 * cell['success_rate']:.1f}% ({cell['trials']} trials, {cell['wall_s']} s)",
+                  file=sys.stderr, flush=True)
+
+    heights = STEP_HEIGHTS_M if args.heights is None else tuple(args.heights)
+    try:
+        result = run_protocol(args.policy, args.trials, args.seed, heights,
+                              include_other=not args.no_other, progress=progress)
+    except (ContractError, FileNotFoundError) as error:
+        print(f"ascento eval: {error}", file=sys.stderr)
+        return 2
+    if not args.no_write:
+        write_outputs(args.policy, result, Path(args.policy).name)
+        if args.record:
+            from ascento_train.export import update_evaluation
+            update_evaluation(args.policy, {"cells": result["cells"], "trials": result["trials"],
+                                            "seed": result["seed"]})
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(markdown_table(result, Path(args.policy).name))
+    return 0
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser("eval", help="evaluate an exported actor (paper protocol)",
+                                   description=__doc__,
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--policy", type=Path, required=True, help="exported actor folder")
+    parser.add_argument("--trials", type=int, default=2000, help="trials per cell")
+    parser.add_argument("--seed", type=int, default=12345)
+    parser.add_argument("--heights", type=float, nargs="*", default=None,
+                        help="step heights, m (default 0.14 0.18 0.22 0.26 0.30)")
+    parser.add_argument("--no-other", action="store_true", help="skip the other-terrains cells")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--no-write", action="store_true", help="do not write eval.* files")
+    parser.add_argument("--record", action="store_true",
+                        help="also store the results in metadata.json's evaluation record")
+    parser.set_defaults(func=run)

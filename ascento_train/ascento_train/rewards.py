@@ -1,0 +1,85 @@
+"""Reward terms, pure and batched (numpy, (N,) outputs), each per step, already times ``dt``.
+
+Paper (Table "Rewards") terms 1-4, then shaping terms (legged_gym style); coefficients come from
+``RewardConfig`` and are documented in docs/training.md. Distances are in the xy plane: the
+goal is a ground position, the base height is a separate command.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def position(distance_m, time_s, episode_length_s, window_s, coeff, dt):
+    """#1: (1/T_r) / (1 + d^2) during the last T_r seconds. Its best episode sum is ``coeff``."""
+    active = time_s > episode_length_s - window_s
+    return np.where(active, coeff * dt / window_s / (1.0 + np.square(distance_m)), 0.0)
+
+
+def position_best_episode_sum(coeff):
+    """Best possible episode sum of #1 (at the goal during the whole window)."""
+    return coeff
+
+
+def pos_bias(base_velocity_xy, to_goal_xy, coeff, dt, eps=1e-6):
+    """#2: cos(angle between base velocity and direction to the goal); 0 if either vanishes."""
+    v_norm = np.linalg.norm(base_velocity_xy, axis=-1)
+    g_norm = np.linalg.norm(to_goal_xy, axis=-1)
+    dot = np.sum(base_velocity_xy * to_goal_xy, axis=-1)
+    valid = (v_norm > eps) & (g_norm > eps)
+    cos = np.where(valid, dot / np.maximum(v_norm * g_norm, eps), 0.0)
+    return coeff * dt * cos
+
+
+def stall(speed_m_s, distance_m, stall_speed_m_s, near_goal_m, coeff, dt):
+    """#3: -1 when slower than ``stall_speed`` while farther than ``near_goal`` from the goal."""
+    stalled = (speed_m_s < stall_speed_m_s) & (distance_m > near_goal_m)
+    return np.where(stalled, -coeff * dt, 0.0)
+
+
+def face_goal(heading_to_goal_error_rad, distance_m, near_goal_m, coeff, dt):
+    """#4: -|theta - theta_goal| while farther than ``near_goal``; theta_goal = bearing of the goal."""
+    return np.where(distance_m > near_goal_m, -coeff * dt * np.abs(heading_to_goal_error_rad), 0.0)
+
+
+def squared_norm(x, coeff, dt):
+    """Shaping: coeff * |x|^2 per second (coeff < 0 is a penalty)."""
+    return coeff * dt * np.sum(np.square(x), axis=-1)
+
+
+def base_height(height_m, command_m, coeff, dt):
+    return coeff * dt * np.square(height_m - command_m)
+
+
+class PosBiasSwitch:
+    """Reward #2 is on until the running mean of #1 per episode reaches a fraction of its best.
+
+    Once off it stays off (logged once by the caller via ``switched_off_now``).
+    """
+
+    def __init__(self, best_episode_sum: float, fraction: float, window_episodes: int):
+        self.threshold = best_episode_sum * fraction
+        self.window = int(window_episodes)
+        self.history: list[float] = []
+        self.active = True
+        self.switched_off_now = False
+
+    def update(self, finished_episode_position_sums: np.ndarray) -> None:
+        self.switched_off_now = False
+        if not self.active or len(finished_episode_position_sums) == 0:
+            return
+        self.history.extend(float(v) for v in finished_episode_position_sums)
+        self.history = self.history[-self.window:]
+        if len(self.history) >= self.window and self.running_mean >= self.threshold:
+            self.active = False
+            self.switched_off_now = True
+
+    @property
+    def running_mean(self) -> float:
+        return float(np.mean(self.history)) if self.history else 0.0
+
+    def state_dict(self) -> dict:
+        return {"history": list(self.history), "active": self.active}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.history = list(state["history"])
+        self.active = bool(state["active"])

@@ -1,0 +1,338 @@
+"""``ascento train``: PPO (rsl_rl) with the asymmetric actor-critic on the batched stair task.
+
+Progress line per iteration (success per terrain column, curriculum level), CSV + TensorBoard
+logs and resumable checkpoints under ``--run-dir`` (default ``runs/<name>``). SIGINT/SIGTERM
+write a checkpoint before exiting; ``--resume`` continues from one (a killed run resumes).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ascento_core.config import ConfigError
+from ascento_core.observation import ACTOR_TERMS, observation_size
+
+from ascento_train.config import TrainConfig, load_train_config
+
+CHECKPOINT_NAME = "checkpoint.pt"
+
+
+def rsl_rl_config(config: TrainConfig) -> dict:
+    p = config.ppo
+    return {
+        "algorithm": {
+            "class_name": "rsl_rl.algorithms:PPO",
+            "num_learning_epochs": p.num_learning_epochs, "num_mini_batches": p.num_mini_batches,
+            "clip_param": p.clip_param, "gamma": p.gamma, "lam": p.lam,
+            "value_loss_coef": p.value_loss_coef, "entropy_coef": p.entropy_coef,
+            "learning_rate": p.learning_rate, "max_grad_norm": p.max_grad_norm,
+            "schedule": "adaptive", "desired_kl": p.desired_kl, "rnd_cfg": None,
+            "symmetry_cfg": None,
+        },
+        "actor": {
+            "class_name": "rsl_rl.models:MLPModel", "hidden_dims": list(p.actor_hidden_dims),
+            "activation": p.activation, "obs_normalization": True,
+            "distribution_cfg": {"class_name": "rsl_rl.modules:GaussianDistribution",
+                                 "init_std": p.init_noise_std, "std_type": "scalar"},
+        },
+        "critic": {
+            "class_name": "rsl_rl.models:MLPModel", "hidden_dims": list(p.critic_hidden_dims),
+            "activation": p.activation, "obs_normalization": True,
+        },
+        # Asymmetric actor-critic: the actor sees "policy" (27, noisy, delayed), the critic
+        # "critic" (noise-free actor terms + privileged terms, or only the former when ablated).
+        "obs_groups": {"actor": ["policy"], "critic": ["critic"]},
+        "num_steps_per_env": p.num_steps_per_env,
+        "multi_gpu": None,
+    }
+
+
+def build_algorithm(env, config: TrainConfig):
+    from rsl_rl.algorithms import PPO
+
+    return PPO.construct_algorithm(env.get_observations(), env, rsl_rl_config(config), "cpu")
+
+
+def git_commit() -> str:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                             cwd=Path(__file__).resolve().parent, timeout=5)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "ascento_train",
+                                "ascento_core"], capture_output=True, text=True,
+                               cwd=Path(__file__).resolve().parent, timeout=5)
+        return out.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def observation_layout() -> list[dict]:
+    return [t.as_dict() for t in ACTOR_TERMS]
+
+
+class RunStats:
+    """Per-column success rates (last finished full episodes) and episode sums for logging."""
+
+    def __init__(self, num_columns: int, window: int = 200):
+        self.window = window
+        self.success = [[] for _ in range(num_columns)]
+        self.sums: dict[str, list[float]] = {}
+        self.falls = []
+
+    def add(self, episodes: dict) -> None:
+        for column, ok in zip(episodes["column"], episodes["success"]):
+            lst = self.success[int(column)]
+            lst.append(float(ok))
+            del lst[:-self.window]
+        for name, values in episodes["sums"].items():
+            lst = self.sums.setdefault(name, [])
+            lst.extend(values.tolist())
+            del lst[:-self.window * 4]
+        self.falls.extend(episodes["fell"].astype(float).tolist())
+        del self.falls[:-self.window * 4]
+
+    def success_rates(self) -> list[float]:
+        return [float(np.mean(s)) if s else float("nan") for s in self.success]
+
+
+def save_checkpoint(path: Path, alg, env, state: dict, config: TrainConfig) -> None:
+    body = alg.save()
+    body.update({
+        "iter": state["iteration"], "env_steps": state["env_steps"],
+        "wall_time_s": state["wall_time_s"], "curriculum": env.curriculum.state_dict(),
+        "pos_bias": env.pos_bias_switch.state_dict(), "config": config.to_dict(),
+        "observation_terms": observation_layout(), "critic_size": env.critic_size,
+        "contract_fingerprint": env.contract.fingerprint, "counters": dict(env.counters),
+        "git_commit": git_commit(),
+    })
+    tmp = path.with_suffix(".tmp")
+    torch.save(body, tmp)
+    os.replace(tmp, path)
+
+
+def load_checkpoint(path: Path) -> dict:
+    return torch.load(path, map_location="cpu", weights_only=False)
+
+
+def check_resume_compatible(checkpoint: dict, env, path: Path) -> None:
+    if checkpoint.get("observation_terms") != observation_layout():
+        raise ConfigError(f"{path}: the checkpoint's observation layout differs from this "
+                          "code's contract; it cannot be resumed")
+    if checkpoint.get("critic_size") != env.critic_size:
+        raise ConfigError(f"{path}: critic input size {checkpoint.get('critic_size')} differs "
+                          f"from this config's {env.critic_size} (ablation switches changed?)")
+
+
+def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
+          iterations: int | None = None, quiet: bool = False) -> dict:
+    from ascento_train.env import AscentoStairEnv
+
+    torch.set_num_threads(config.run.torch_threads)
+    torch.manual_seed(config.run.seed)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "config.json").write_text(json.dumps(config.to_dict(), indent=2) + "\n")
+    env = AscentoStairEnv(config)
+    alg = build_algorithm(env, config)
+    state = {"iteration": 0, "env_steps": 0, "wall_time_s": 0.0}
+    if resume is not None:
+        checkpoint = load_checkpoint(resume)
+        check_resume_compatible(checkpoint, env, resume)
+        alg.load(checkpoint, None, strict=True)
+        env.curriculum.load_state_dict(checkpoint["curriculum"])
+        env.pos_bias_switch.load_state_dict(checkpoint["pos_bias"])
+        state = {"iteration": int(checkpoint["iter"]), "env_steps": int(checkpoint["env_steps"]),
+                 "wall_time_s": float(checkpoint["wall_time_s"])}
+        env.reset()
+        print(f"[train] resumed {resume} at iteration {state['iteration']} "
+              f"({state['env_steps']} env steps, {state['wall_time_s']:.0f} s)", flush=True)
+    env.randomize_episode_progress()
+    # Iterations are counted from 0 over the whole run, so a resumed run stops where the
+    # uninterrupted one would have.
+    stop_at = iterations if iterations is not None else config.run.max_iterations
+    stats = RunStats(env.tiles.num_columns)
+    columns = config.terrain.columns
+    csv_path = run_dir / "progress.csv"
+    new_csv = not csv_path.exists()
+    csv_file = open(csv_path, "a", newline="")
+    writer = csv.writer(csv_file)
+    names = [f"success_{i}_{c}" for i, c in enumerate(columns)] + \
+            [f"level_{i}_{c}" for i, c in enumerate(columns)]
+    if new_csv:
+        writer.writerow(["iteration", "env_steps", "wall_time_s", "mean_reward_per_step",
+                         "episode_position_sum", "fall_fraction", "pos_bias_active",
+                         "action_std", "value_loss", "surrogate_loss", "learning_rate",
+                         "collect_s", "learn_s", *names])
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+        tb = SummaryWriter(str(run_dir / "tb"))
+    except ImportError:  # TensorBoard is optional: CSV always
+        tb = None
+    stop = {"flag": False}
+
+    def on_signal(signum, frame):
+        stop["flag"] = True
+        print(f"[train] signal {signum}: checkpointing and stopping", flush=True)
+
+    old_handlers = [signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)]
+    obs = env.get_observations()
+    alg.train_mode()
+    last_save = time.monotonic()
+    checkpoint_path = run_dir / CHECKPOINT_NAME
+    result = {}
+    try:
+        while state["iteration"] < stop_at and not stop["flag"]:
+            t0 = time.monotonic()
+            rewards_sum = 0.0
+            with torch.inference_mode():
+                for _ in range(config.ppo.num_steps_per_env):
+                    actions = alg.act(obs)
+                    obs, rew, dones, extras = env.step(actions)
+                    # No "time_outs" in extras: no bootstrapping on time-outs (finite horizon).
+                    alg.process_env_step(obs, rew, dones, {})
+                    rewards_sum += float(rew.mean())
+                    if "episodes" in extras:
+                        stats.add(extras["episodes"])
+                collect_s = time.monotonic() - t0
+                alg.compute_returns(obs)
+            t1 = time.monotonic()
+            losses = alg.update()
+            learn_s = time.monotonic() - t1
+            state["iteration"] += 1
+            state["env_steps"] += env.num_envs * config.ppo.num_steps_per_env
+            state["wall_time_s"] += time.monotonic() - t0
+            if env.pos_bias_switch.switched_off_now:
+                print(f"[train] reward #2 (pos_bias) switched off at iteration "
+                      f"{state['iteration']}: running mean of #1 "
+                      f"{env.pos_bias_switch.running_mean:.2f} >= "
+                      f"{env.pos_bias_switch.threshold:.2f}", flush=True)
+            success = stats.success_rates()
+            levels = env.curriculum.mean_level(env.tiles.num_columns).tolist()
+            pos_sum = float(np.mean(stats.sums.get("position", [0.0]) or [0.0]))
+            falls = float(np.mean(stats.falls)) if stats.falls else float("nan")
+            std = float(alg.get_policy().distribution.std_param.detach().mean())
+            row = [state["iteration"], state["env_steps"], round(state["wall_time_s"], 2),
+                   rewards_sum / config.ppo.num_steps_per_env, pos_sum, falls,
+                   int(env.pos_bias_switch.active), std, losses.get("value", losses.get("value_function", float("nan"))),
+                   losses.get("surrogate", float("nan")), alg.learning_rate, round(collect_s, 3),
+                   round(learn_s, 3), *success, *levels]
+            writer.writerow(row)
+            csv_file.flush()
+            if tb is not None:
+                tb.add_scalar("train/mean_reward_per_step", row[3], state["env_steps"])
+                tb.add_scalar("train/episode_position_sum", pos_sum, state["env_steps"])
+                tb.add_scalar("train/fall_fraction", falls, state["env_steps"])
+                for c, (s_, l_) in enumerate(zip(success, levels)):
+                    tb.add_scalar(f"success/{c}_{columns[c]}", s_, state["env_steps"])
+                    tb.add_scalar(f"level/{c}_{columns[c]}", l_, state["env_steps"])
+            if not quiet:
+                done = state["iteration"] / max(stop_at, 1)
+                bar = "#" * int(30 * done) + "-" * (30 - int(30 * done))
+                cols = " ".join(f"{columns[c][:6]}:{100 * s_:4.0f}%/L{l_:4.1f}"
+                                for c, (s_, l_) in enumerate(zip(success, levels)))
+                eta = (stop_at - state["iteration"]) * (collect_s + learn_s)
+                print(f"[{bar}] it {state['iteration']}/{stop_at} steps {state['env_steps']:.3g} "
+                      f"rew {row[3]:+.3f} pos#1 {pos_sum:.2f} fall {falls:.2f} std {std:.2f} "
+                      f"{collect_s:.1f}+{learn_s:.1f}s eta {eta / 60:.0f}m | {cols}", flush=True)
+            if time.monotonic() - last_save > config.run.save_interval_s:
+                save_checkpoint(checkpoint_path, alg, env, state, config)
+                last_save = time.monotonic()
+        save_checkpoint(checkpoint_path, alg, env, state, config)
+        result = {"iteration": state["iteration"], "env_steps": state["env_steps"],
+                  "wall_time_s": state["wall_time_s"], "checkpoint": str(checkpoint_path),
+                  "success_rates": {f"{i}_{c}": s_ for i, (c, s_) in enumerate(zip(columns, stats.success_rates()))},
+                  "counters": dict(env.counters), "interrupted": stop["flag"]}
+        (run_dir / "summary.json").write_text(json.dumps(result, indent=2) + "\n")
+    finally:
+        csv_file.close()
+        if tb is not None:
+            tb.close()
+        for s, h in zip((signal.SIGINT, signal.SIGTERM), old_handlers):
+            signal.signal(s, h)
+    return result
+
+
+def config_from_args(args) -> TrainConfig:
+    overlays = list(args.overlay or [])
+    from ascento_train.config import default_config_path
+    for name in args.ablation or []:
+        overlays.append(default_config_path().parent / f"ablation_{name}.yaml")
+    overrides: dict = {}
+    if getattr(args, "num_envs", None):
+        overrides.setdefault("ppo", {})["num_envs"] = args.num_envs
+    if getattr(args, "seed", None) is not None:
+        overrides.setdefault("run", {})["seed"] = args.seed
+    if getattr(args, "iterations", None):
+        overrides.setdefault("run", {})["max_iterations"] = args.iterations
+    return load_train_config(args.config, overlays, overrides)
+
+
+def run(args) -> int:
+    try:
+        config = config_from_args(args)
+    except (ConfigError, ValueError) as error:
+        print(f"ascento train: configuration error: {error}", file=sys.stderr)
+        return 2
+    if args.check_config:
+        print(json.dumps(config.to_dict()))
+        return 0
+    run_dir = Path(args.run_dir or Path("runs") / config.name)
+    resume = None
+    if args.resume:
+        resume = run_dir / CHECKPOINT_NAME if args.resume == "auto" else Path(args.resume)
+        if not resume.exists():
+            if args.resume == "auto":
+                resume = None
+            else:
+                print(f"ascento train: --resume {resume}: no such file", file=sys.stderr)
+                return 2
+    try:
+        result = train(config, run_dir, resume, quiet=args.quiet)
+    except ConfigError as error:
+        print(f"ascento train: {error}", file=sys.stderr)
+        return 2
+    print(json.dumps(result))
+    return 0
+
+
+def add_common_config_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--config", type=Path, default=None,
+                        help="training YAML (default: ascento_train/config/train.yaml)")
+    parser.add_argument("--overlay", type=Path, action="append",
+                        help="YAML deep-merged over the config (repeatable)")
+    parser.add_argument("--ablation", action="append", choices=["no_bool", "no_privileged"],
+                        help="ablation overlay (paper: 'no bool', 'no privileged info')")
+    parser.add_argument("--num-envs", type=int, default=None, help="override ppo.num_envs")
+    parser.add_argument("--seed", type=int, default=None, help="override run.seed")
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "train", help="train the stair-climbing actor (PPO, rsl_rl, MuJoCo on CPU)",
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_common_config_args(parser)
+    parser.add_argument("--iterations", type=int, default=None, help="override run.max_iterations "
+                        "(total, counted from iteration 0 also when resuming)")
+    parser.add_argument("--run-dir", type=Path, default=None, help="default runs/<name>")
+    parser.add_argument("--resume", default=None,
+                        help="checkpoint to resume from, or 'auto' (run dir's, if any)")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    parser.add_argument("--check-config", action="store_true",
+                        help="validate the configuration, print it as JSON and exit")
+    parser.set_defaults(func=run)
+
+
+def main_config_check(argv: list[str]) -> int:
+    """``ascento train --check-config ARGV`` in-process: 0 if the configuration is valid."""
+    parser = argparse.ArgumentParser()
+    add_parser(parser.add_subparsers())
+    args = parser.parse_args(["train", "--check-config", *argv])
+    return args.func(args)

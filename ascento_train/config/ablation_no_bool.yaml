@@ -1,0 +1,3 @@
+name: ascento_stairs_no_bool
+ablation:
+  no_bool: true

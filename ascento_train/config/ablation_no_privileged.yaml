@@ -1,0 +1,3 @@
+name: ascento_stairs_no_privileged
+ablation:
+  no_privileged: true

@@ -1,0 +1,37 @@
+"""Invalid configuration fails before training, naming the key."""
+import pytest
+
+from ascento_core.config import ConfigError
+from ascento_train.train import main_config_check
+
+from conftest import small_config
+
+
+@pytest.mark.parametrize("overrides, key", [
+    ({"terrain": {"columns": ["stairs", "lava"]}}, "terrain.columns[1]"),
+    ({"terrain": {"step_heights_m": [0.14, -0.1]}}, "terrain.step_heights_m"),
+    ({"task": {"min_base_height_m": -0.2}}, "task.min_base_height_m"),
+    ({"task": {"episode_length_s": 1.0}}, "task.reward_window_s"),
+    ({"randomization": {"friction_range": [1.0, 0.2]}}, "randomization.friction_range"),
+    ({"sim": {"physics_timestep_s": 0.001}}, "sim.physics_timestep_s"),
+    ({"sim": {"control_period_s": 0.025, "physics_timestep_s": 0.002}}, "sim.control_period_s"),
+    ({"ppo": {"num_envz": 4}}, "ppo.num_envz"),
+    ({"rewards": {"position": "ten"}}, "rewards.position"),
+])
+def test_bad_config_names_the_key(overrides, key):
+    with pytest.raises(ConfigError) as error:
+        small_config(**overrides)
+    assert key in str(error.value)
+
+
+def test_observation_size_mismatch_refuses_resume(tmp_path):
+    from ascento_train.env import AscentoStairEnv
+    from ascento_train.train import check_resume_compatible
+
+    env = AscentoStairEnv(small_config())
+    checkpoint = {"observation_terms": [{"name": "base_angular_velocity", "size": 3}],
+                  "critic_size": env.critic_size}
+    with pytest.raises(ConfigError, match="observation layout"):
+        check_resume_compatible(checkpoint, env, tmp_path / "c.pt")
+    assert main_config_check(["--ablation", "no_bool", "--num-envs", "4"]) == 0
+    assert main_config_check(["--overlay", str(tmp_path / "missing.yaml")]) == 2

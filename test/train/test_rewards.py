@@ -1,0 +1,57 @@
+"""Each reward term against hand-computed values (paper Table "Rewards" and shaping)."""
+import numpy as np
+import pytest
+
+from ascento_train import rewards as R
+
+DT = 0.02
+
+
+def test_position_reward_only_in_the_last_window():
+    d = np.array([0.0, 1.0, 2.0, 0.0])
+    t = np.array([4.5, 4.5, 5.0, 3.9])  # T = 6, T_r = 2: active for t > 4
+    got = R.position(d, t, 6.0, 2.0, 10.0, DT)
+    expected = [10 * DT / 2 * 1.0, 10 * DT / 2 * 0.5, 10 * DT / 2 * 0.2, 0.0]
+    np.testing.assert_allclose(got, expected)
+    # At the goal for the whole window the episode sum is the coefficient.
+    steps = int(2.0 / DT)
+    assert steps * R.position(np.zeros(1), np.full(1, 5.0), 6.0, 2.0, 10.0, DT)[0] == pytest.approx(10.0)
+
+
+def test_pos_bias_is_the_cosine():
+    v = np.array([[1.0, 0.0], [0.0, 2.0], [-1.0, 0.0], [0.0, 0.0]])
+    to_goal = np.array([[3.0, 0.0], [1.0, 1.0], [1.0, 0.0], [1.0, 0.0]])
+    got = R.pos_bias(v, to_goal, 1.0, DT)
+    np.testing.assert_allclose(got, [DT, DT * np.sqrt(0.5), -DT, 0.0])
+
+
+def test_stall_penalty():
+    speed = np.array([0.05, 0.05, 0.2, 0.05])
+    dist = np.array([1.0, 0.4, 1.0, 0.51])
+    np.testing.assert_allclose(R.stall(speed, dist, 0.1, 0.5, 1.0, DT), [-DT, 0, 0, -DT])
+
+
+def test_face_goal():
+    err = np.array([0.5, -1.0, 2.0])
+    dist = np.array([1.0, 2.0, 0.3])
+    np.testing.assert_allclose(R.face_goal(err, dist, 0.5, 0.1, DT), [-0.05 * DT, -0.1 * DT, 0.0])
+
+
+def test_shaping_terms():
+    np.testing.assert_allclose(R.squared_norm(np.array([[1.0, 2.0]]), -0.5, DT), [-0.5 * 5 * DT])
+    np.testing.assert_allclose(R.base_height(np.array([0.40]), np.array([0.45]), -20.0, DT),
+                               [-20.0 * 0.0025 * DT])
+
+
+def test_pos_bias_switches_off_at_half_the_best_and_stays_off():
+    switch = R.PosBiasSwitch(best_episode_sum=10.0, fraction=0.5, window_episodes=4)
+    switch.update(np.array([6.0, 6.0, 6.0]))  # not enough episodes yet
+    assert switch.active
+    switch.update(np.array([1.0]))  # mean 4.75 < 5
+    assert switch.active and not switch.switched_off_now
+    switch.update(np.array([6.0]))  # window [6, 6, 1, 6] -> 4.75; still on
+    assert switch.active
+    switch.update(np.array([9.0]))  # [6, 1, 6, 9] -> 5.5 >= 5
+    assert not switch.active and switch.switched_off_now
+    switch.update(np.array([0.0, 0.0, 0.0, 0.0]))
+    assert not switch.active and not switch.switched_off_now
