@@ -67,7 +67,8 @@ def test_recorder_writes_what_dds_delivered(tmp_path):
             executor.spin_once(timeout_sec=0.01)  # discovery
         for i in range(20):
             commands.publish(JointState(name=["left_hip"], position=[0.1 * i]))
-        while time.monotonic() < deadline and writer.counts["/joint_commands"] < 20:
+        while time.monotonic() < deadline and (writer.counts["/joint_commands"] < 20 or
+                                               "contract_fingerprint" not in writer.metadata):
             executor.spin_once(timeout_sec=0.01)
     finally:
         writer.close()
