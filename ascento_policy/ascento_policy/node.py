@@ -55,6 +55,7 @@ class PolicyNode(Node):
         self.fingerprint = actor.fingerprint
         self.lockstep = bool(self.get_parameter("use_sim_time").value)
         self._sim_now_s: float | None = None
+        self._first_sample_ns: int | None = None
         self.period_s = float(self.contract.control_period_s)
         self.period_ns = int(round(self.period_s * 1e9))
         self.controller = PolicyController(actor, robot, settings, start_s=self._now_s())
@@ -252,9 +253,12 @@ class PolicyNode(Node):
         stamp_ns = max(imu_ns, joints_ns)
         if stamp_ns < 0:
             return
+        if self._first_sample_ns is None:
+            self._first_sample_ns = stamp_ns
         if imu_ns != joints_ns:
-            stale_ns = self.controller.safety.stale_after_s * 1e9
-            if stamp_ns - min(imu_ns, joints_ns) <= stale_ns and min(imu_ns, joints_ns) >= 0:
+            # The other stream's last sample (or, if it never came, the first sample of all).
+            other_ns = min(imu_ns, joints_ns) if min(imu_ns, joints_ns) >= 0 else self._first_sample_ns
+            if stamp_ns - other_ns <= self.controller.safety.stale_after_s * 1e9:
                 return  # the other sample of this period is on its way
         schedule = self._schedule
         if stamp_ns + self.period_ns < schedule.next_deadline_ns:

@@ -133,9 +133,10 @@ class SafetySupervisor:
             return False, "refused: e-stop latched (call policy/reset_estop once it is released)"
         if self.state != State.DAMPING:
             return False, f"refused: already {self.state.value}"
-        if self.current_fault:
+        fault = self.blocking_fault or self.current_fault
+        if fault:
             self.counters.faults["start_refused"] += 1
-            return False, f"refused: {self.current_fault}"
+            return False, f"refused: {fault}"
         target = State.SHADOW if self.shadow else State.STAND_UP
         self._go(now_s, target, reason)
         return True, f"{target.value}: {reason}"

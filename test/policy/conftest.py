@@ -16,3 +16,8 @@ def torchscript_actor(tmp_path_factory):
 @pytest.fixture(scope="session")
 def onnx_actor(tmp_path_factory):
     return write_actor(tmp_path_factory.mktemp("onnx_actor"), "onnx")
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "policy_overrides(dict): config overrides of the policy "
+                            "node a test_node_ros harness starts")
