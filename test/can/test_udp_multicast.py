@@ -26,7 +26,10 @@ def _multicast_config(tmp_path: Path) -> Path:
     groups = [f"239.{random.randint(1, 254)}.{random.randint(1, 254)}.{i}" for i in (1, 2)]
     shipped = yaml.safe_load(config_file("ascento_can", "can.yaml").read_text())["can"]
     rename = dict(zip(shipped["buses"], groups))
-    shipped.update(interface="udp_multicast", buses=groups, reply_timeout_s=0.02)
+    # A loaded 2-core CI machine delays replies across processes: be tolerant here; the fault
+    # logic itself is tested on the virtual bus (test_driver.py).
+    shipped.update(interface="udp_multicast", buses=groups, reply_timeout_s=0.02,
+                   max_missed_replies=100, cycle_rate_hz=100.0)
     for motor in shipped["motors"].values():
         motor["bus"] = rename[motor["bus"]]
     path = tmp_path / "can.yaml"
@@ -95,8 +98,13 @@ def test_driver_node_over_dds_and_can(multicast):
     rclpy.init(context=context)
     node = rclpy.create_node("can_probe", context=context)
     qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=5)
-    states = []
+    states, faults = [], []
     node.create_subscription(JointState, "joint_states", states.append, qos)
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    node.create_subscription(DiagnosticArray, "/diagnostics",
+                             lambda m: faults.extend(kv.value for s in m.status for kv in s.values
+                                                     if kv.key == "fault" and kv.value), 10)
     pub = node.create_publisher(JointState, "joint_commands", qos)
     robot = load_robot()
     target = robot.default_position_rad.copy()
@@ -104,7 +112,7 @@ def test_driver_node_over_dds_and_can(multicast):
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     try:
-        deadline = time.monotonic() + 20
+        deadline = time.monotonic() + 40
         while time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.02)
             msg = JointState(name=list(robot.joint_names), position=target.tolist(),
@@ -115,7 +123,7 @@ def test_driver_node_over_dds_and_can(multicast):
         assert node_proc.poll() is None, node_proc.stdout.read()
         assert states, "no joint_states from the CAN driver node"
         assert list(states[-1].name) == list(robot.joint_names)
-        assert states[-1].position[robot.index("left_knee")] == pytest.approx(1.5, abs=0.05)
+        assert states[-1].position[robot.index("left_knee")] == pytest.approx(1.5, abs=0.05), faults
     finally:
         executor.shutdown()
         node.destroy_node()
