@@ -134,13 +134,15 @@ class AscentoStairEnv:
 
     def __init__(self, config: TrainConfig, num_envs: int | None = None, *, seed: int | None = None,
                  backend: PhysicsBackend | None = None, tiles: TileGrid | None = None,
-                 training: bool = True):
+                 training: bool = True, compute_critic: bool = True):
         self.cfg = config
         self.robot = load_robot()
         self.num_envs = int(num_envs or config.ppo.num_envs)
         self.num_actions = self.robot.num_joints
         self.device = "cpu"
         self.training = training
+        # Evaluation runs the actor only: the privileged critic terms (terrain scan) are skipped.
+        self.compute_critic = compute_critic
         seed = config.run.seed if seed is None else seed
         self.rng = np.random.default_rng(seed)
         self.dt = config.sim.control_period_s
@@ -176,6 +178,8 @@ class AscentoStairEnv:
                          "falls": 0, "time_outs": 0, "off_tile": 0, "pushes": 0}
         # Evaluation forces the stair mode of a cell (bool on/off); None = the tile's own.
         self.stair_mode_override: float | None = None
+        # Evaluation stops simulating envs whose trial is over (None = step all).
+        self.active_envs: np.ndarray | None = None
         self._alloc()
         self._reset_envs(np.arange(self.num_envs))
         self._obs = self._compute_observations(np.ones(self.num_envs, dtype=bool))
@@ -313,7 +317,7 @@ class AscentoStairEnv:
         a = actions.detach().cpu().numpy().astype(np.float64)
         a = np.where(np.isfinite(a), a, 0.0)
         clipped, ctrl = self.decode_actions(a)
-        self.physics.step(ctrl, self.decimation)
+        self.physics.step(ctrl, self.decimation, self.active_envs)
         self.step_count += 1
         state = self._read_state()
         bad = state["bad"]
@@ -428,10 +432,12 @@ class AscentoStairEnv:
         final = np.where(fell, np.inf, distance)
         if self.training:
             self.curriculum.update(ids[full], final[full])
-        self.pos_bias_switch.update(self.episode_sums["position"][ids][~fell])
+        if self.training:
+            self.pos_bias_switch.update(self.episode_sums["position"][ids][full])
         extras["episodes"] = {
             "env_ids": ids, "final_distance": final, "success": final < self.cfg.task.success_radius_m,
-            "column": self.curriculum.columns[ids], "fell": fell,
+            "column": self.curriculum.columns[ids], "fell": fell, "full": full,
+            "length_s": self.step_count[ids] * self.dt,
             "sums": {k: v[ids].copy() for k, v in self.episode_sums.items()},
         }
         return extras
@@ -471,7 +477,7 @@ class AscentoStairEnv:
         else:
             noisy = clean
         actor = self.delay.apply(noisy, fresh)
-        if self.cfg.ablation.no_privileged:
+        if self.cfg.ablation.no_privileged or not self.compute_critic:
             critic = clean
         else:
             critic = np.concatenate([clean, self._privileged(qpos, quat, base_xy)], axis=1)

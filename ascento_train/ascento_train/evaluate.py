@@ -69,7 +69,8 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
 
     terrains, stairs = cell_terrains(config, terrain, height_m, seed)
     tiles = EvalTiles(terrains, stairs, config.terrain.height_grid_resolution_m)
-    env = AscentoStairEnv(config, trials, seed=seed, tiles=tiles, training=False)
+    env = AscentoStairEnv(config, trials, seed=seed, tiles=tiles, training=False,
+                          compute_critic=False)
     # Spread trials evenly over the cell's tiles (levels of the one column).
     env.curriculum.levels[:] = np.arange(trials) % len(terrains)
     env.stair_mode_override = 1.0 if stair_mode else 0.0
@@ -90,6 +91,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                 first = np.isnan(result[ids])
                 result[ids[first]] = episodes["final_distance"][first]
                 fell[ids[first]] = episodes["fell"][first]
+                env.active_envs = np.isnan(result)
             if not np.isnan(result).any():
                 break
     success = result < config.task.success_radius_m

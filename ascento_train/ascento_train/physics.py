@@ -57,8 +57,9 @@ class PhysicsBackend(abc.ABC):
         """Reset envs to these states (act and warm start cleared)."""
 
     @abc.abstractmethod
-    def step(self, ctrl: np.ndarray, substeps: int) -> None:
-        """Hold ``ctrl`` (num_envs, nu) for ``substeps`` physics steps."""
+    def step(self, ctrl: np.ndarray, substeps: int, active: np.ndarray | None = None) -> None:
+        """Hold ``ctrl`` (num_envs, nu) for ``substeps`` physics steps; with ``active`` (bool
+        mask) only those envs are stepped, the others keep their state."""
 
     @property
     @abc.abstractmethod
@@ -208,7 +209,10 @@ class MujocoRolloutBackend(PhysicsBackend):
             self._sensordata[i] = data.sensordata
             self._sensordata_max[i] = data.sensordata
 
-    def step(self, ctrl, substeps):
+    def step(self, ctrl, substeps, active=None):
+        if active is not None and not np.all(active):
+            self._step_subset(ctrl, substeps, np.flatnonzero(active))
+            return
         ctrl = np.ascontiguousarray(np.broadcast_to(ctrl[:, None, :], (self.num_envs, substeps, self.nu)),
                                     dtype=np.float64)
         if self._state_out is None or self._state_out.shape[1] != substeps:
@@ -223,6 +227,24 @@ class MujocoRolloutBackend(PhysicsBackend):
         self.diverged = ~(self._state[:, 0] > expected_time - 0.5 * self.timestep)
         self._sensordata = self._sensor_out[:, -1, :].copy()
         self._sensordata_max = self._sensor_out.max(axis=1)
+
+    def _step_subset(self, ctrl, substeps, ids):
+        self.diverged = np.zeros(self.num_envs, dtype=bool)
+        if ids.size == 0:
+            return
+        sub_ctrl = np.ascontiguousarray(np.broadcast_to(ctrl[ids, None, :], (ids.size, substeps, self.nu)),
+                                        dtype=np.float64)
+        state_in = np.ascontiguousarray(self._state[ids])
+        state_out = np.zeros((ids.size, substeps, self.nstate))
+        sensor_out = np.zeros((ids.size, substeps, self._sensordata.shape[1]))
+        rollout.rollout([self.models[i] for i in ids], self.datas, state_in, sub_ctrl,
+                        skip_checks=True, nstep=substeps, state=state_out, sensordata=sensor_out,
+                        persistent_pool=True)
+        expected_time = state_in[:, 0] + substeps * self.timestep
+        self._state[ids] = state_out[:, -1, :]
+        self.diverged[ids] = ~(state_out[:, -1, 0] > expected_time - 0.5 * self.timestep)
+        self._sensordata[ids] = sensor_out[:, -1, :]
+        self._sensordata_max[ids] = sensor_out.max(axis=1)
 
     @property
     def qpos(self):

@@ -53,7 +53,8 @@ def base_height(height_m, command_m, coeff, dt):
 class PosBiasSwitch:
     """Reward #2 is on until the running mean of #1 per episode reaches a fraction of its best.
 
-    Once off it stays off (logged once by the caller via ``switched_off_now``).
+    Every finished episode counts (a fall contributes what it earned). Once off it stays off;
+    ``switched_off_now`` stays set until the caller reads it with ``consume_switch_event``.
     """
 
     def __init__(self, best_episode_sum: float, fraction: float, window_episodes: int):
@@ -64,7 +65,6 @@ class PosBiasSwitch:
         self.switched_off_now = False
 
     def update(self, finished_episode_position_sums: np.ndarray) -> None:
-        self.switched_off_now = False
         if not self.active or len(finished_episode_position_sums) == 0:
             return
         self.history.extend(float(v) for v in finished_episode_position_sums)
@@ -72,6 +72,10 @@ class PosBiasSwitch:
         if len(self.history) >= self.window and self.running_mean >= self.threshold:
             self.active = False
             self.switched_off_now = True
+
+    def consume_switch_event(self) -> bool:
+        happened, self.switched_off_now = self.switched_off_now, False
+        return happened
 
     @property
     def running_mean(self) -> float:

@@ -87,9 +87,13 @@ class RunStats:
         self.success = [[] for _ in range(num_columns)]
         self.sums: dict[str, list[float]] = {}
         self.falls = []
+        self.lengths = []
 
     def add(self, episodes: dict) -> None:
-        for column, ok in zip(episodes["column"], episodes["success"]):
+        self.lengths.extend(episodes["length_s"].tolist())
+        del self.lengths[:-self.window * 4]
+        full = episodes["full"]
+        for column, ok in zip(episodes["column"][full], episodes["success"][full]):
             lst = self.success[int(column)]
             lst.append(float(ok))
             del lst[:-self.window]
@@ -168,7 +172,8 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
             [f"level_{i}_{c}" for i, c in enumerate(columns)]
     if new_csv:
         writer.writerow(["iteration", "env_steps", "wall_time_s", "mean_reward_per_step",
-                         "episode_position_sum", "fall_fraction", "pos_bias_active",
+                         "episode_position_sum", "fall_fraction", "episode_length_s",
+                         "pos_bias_active",
                          "action_std", "value_loss", "surrogate_loss", "learning_rate",
                          "collect_s", "learn_s", *names])
     try:
@@ -209,7 +214,7 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
             state["iteration"] += 1
             state["env_steps"] += env.num_envs * config.ppo.num_steps_per_env
             state["wall_time_s"] += time.monotonic() - t0
-            if env.pos_bias_switch.switched_off_now:
+            if env.pos_bias_switch.consume_switch_event():
                 print(f"[train] reward #2 (pos_bias) switched off at iteration "
                       f"{state['iteration']}: running mean of #1 "
                       f"{env.pos_bias_switch.running_mean:.2f} >= "
@@ -218,9 +223,10 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
             levels = env.curriculum.mean_level(env.tiles.num_columns).tolist()
             pos_sum = float(np.mean(stats.sums.get("position", [0.0]) or [0.0]))
             falls = float(np.mean(stats.falls)) if stats.falls else float("nan")
+            length_s = float(np.mean(stats.lengths)) if stats.lengths else float("nan")
             std = float(alg.get_policy().distribution.std_param.detach().mean())
             row = [state["iteration"], state["env_steps"], round(state["wall_time_s"], 2),
-                   rewards_sum / config.ppo.num_steps_per_env, pos_sum, falls,
+                   rewards_sum / config.ppo.num_steps_per_env, pos_sum, falls, length_s,
                    int(env.pos_bias_switch.active), std, losses.get("value", losses.get("value_function", float("nan"))),
                    losses.get("surrogate", float("nan")), alg.learning_rate, round(collect_s, 3),
                    round(learn_s, 3), *success, *levels]
@@ -240,7 +246,8 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
                                 for c, (s_, l_) in enumerate(zip(success, levels)))
                 eta = (stop_at - state["iteration"]) * (collect_s + learn_s)
                 print(f"[{bar}] it {state['iteration']}/{stop_at} steps {state['env_steps']:.3g} "
-                      f"rew {row[3]:+.3f} pos#1 {pos_sum:.2f} fall {falls:.2f} std {std:.2f} "
+                      f"rew {row[3]:+.3f} pos#1 {pos_sum:.2f} fall {falls:.2f} len {length_s:.1f}s "
+                      f"std {std:.2f} #2 {'on' if env.pos_bias_switch.active else 'off'} "
                       f"{collect_s:.1f}+{learn_s:.1f}s eta {eta / 60:.0f}m | {cols}", flush=True)
             if time.monotonic() - last_save > config.run.save_interval_s:
                 save_checkpoint(checkpoint_path, alg, env, state, config)

@@ -48,10 +48,11 @@ def test_pos_bias_switches_off_at_half_the_best_and_stays_off():
     switch.update(np.array([6.0, 6.0, 6.0]))  # not enough episodes yet
     assert switch.active
     switch.update(np.array([1.0]))  # mean 4.75 < 5
-    assert switch.active and not switch.switched_off_now
+    assert switch.active and not switch.consume_switch_event()
     switch.update(np.array([6.0]))  # window [6, 6, 1, 6] -> 4.75; still on
     assert switch.active
     switch.update(np.array([9.0]))  # [6, 1, 6, 9] -> 5.5 >= 5
     assert not switch.active and switch.switched_off_now
     switch.update(np.array([0.0, 0.0, 0.0, 0.0]))
-    assert not switch.active and not switch.switched_off_now
+    assert not switch.active
+    assert switch.consume_switch_event() and not switch.consume_switch_event()
