@@ -65,20 +65,26 @@ def test_driver_talks_to_motors_in_another_process(multicast):
         driver = CanMotorDriver(config, robot, buses)
         driver.start()
         assert driver.fault is None, driver.fault
-        driver.accept(JointCommand.hold(robot), now_s=time.monotonic())
         period = 1.0 / config.cycle_rate_hz
-        for _ in range(int(0.8 / period)):  # 0.8 s of paced cycles: the rotors settle in ~0.2 s
+        legs = robot.is_position_joint
+        deadline = time.monotonic() + 10.0  # the rotors settle in ~0.2 s; a loaded CI is slower
+        cycles = 0
+        while time.monotonic() < deadline:
             started = time.monotonic()
+            driver.accept(JointCommand.hold(robot), now_s=started)  # a controller keeps commanding
             driver.cycle()
+            cycles += 1
+            error = driver.state.position_rad[legs] - robot.default_position_rad[legs]
+            if cycles > 50 and np.abs(error).max() < 0.02:
+                break
             time.sleep(max(0.0, period - (time.monotonic() - started)))
         assert driver.fault is None, driver.fault
         # the emulated rotors are pulled to the default pose by the motors' own PD
-        legs = robot.is_position_joint
         np.testing.assert_allclose(driver.state.position_rad[legs], robot.default_position_rad[legs],
-                                   atol=0.1)
+                                   atol=0.02)
         # our own command frames come back through multicast loopback and are filtered
         assert driver.counters.foreign_frames > 0
-        assert all(m.replies >= 100 for m in driver.motors)
+        assert all(m.replies >= 50 for m in driver.motors)
     finally:
         for bus in buses.values():
             bus.shutdown()
