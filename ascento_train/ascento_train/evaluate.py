@@ -184,14 +184,19 @@ def write_png_bars(path: Path, groups: list[tuple[str, list[float]]], width=640,
             x0 = int(margin + g * slot + slot * 0.1 + k * bw)
             top = int(height - margin - v * (height - 2 * margin))
             img[top:height - margin, x0:int(x0 + bw) - 1] = colors[k % len(colors)]
+    Path(path).write_bytes(encode_png(img))
+
+
+def encode_png(img: np.ndarray) -> bytes:
+    """RGB uint8 (H, W, 3) to PNG bytes (zlib + CRC, no imaging library)."""
+    height, width = img.shape[:2]
     raw = b"".join(b"\x00" + img[y].tobytes() for y in range(height))
 
     def chunk(tag, data):
         return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
 
-    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)) + \
-        chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b"")
-    Path(path).write_bytes(png)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b""))
 
 
 def write_outputs(policy_dir: Path, result: dict, name: str) -> None:

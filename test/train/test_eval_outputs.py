@@ -1,0 +1,48 @@
+"""The evaluation protocol runs vectorized on an exported actor and writes the paper's table."""
+import json
+
+import numpy as np
+
+from ascento_train.curve import write_learning_curve
+from ascento_train.evaluate import markdown_table, run_protocol, write_outputs
+from ascento_train.export import export_random_actor
+
+
+def test_protocol_cells_and_outputs(tmp_path):
+    export_random_actor(tmp_path)
+    result = run_protocol(tmp_path, trials=6, heights=(0.14,), include_other=False)
+    cells = result["cells"]
+    assert [(c["terrain"], c["height_m"], c["stair_mode"]) for c in cells] == [
+        ("single_step", 0.14, True), ("single_step", 0.14, False)]
+    for c in cells:
+        assert c["trials"] == 6 and 0.0 <= c["success_rate"] <= 1.0
+    write_outputs(tmp_path, result, "random")
+    assert json.loads((tmp_path / "eval.json").read_text())["cells"] == cells
+    table = (tmp_path / "eval.md").read_text()
+    assert "| bool on |" in table and "| bool off |" in table and "14 cm" in table
+    assert (tmp_path / "eval.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_markdown_marks_heights_above_training_and_lists_the_paper():
+    cells = [{"terrain": "single_step", "height_m": h, "stair_mode": m, "trials": 10,
+              "success_rate": 0.5} for h in (0.14, 0.26) for m in (True, False)]
+    cells += [{"terrain": "other_terrains", "height_m": None, "stair_mode": m, "trials": 10,
+               "success_rate": 1.0} for m in (True, False)]
+    table = markdown_table({"cells": cells, "trials": 10, "success_radius_m": 0.2})
+    assert "| 14 cm | *26 cm | other terrains |" in table
+    assert "| bool on | 50.0 | 50.0 | 100.0 |" in table
+    assert "87.6" in table
+
+
+def test_learning_curve_files(tmp_path):
+    header = ("iteration,env_steps,wall_time_s,mean_reward_per_step,episode_position_sum,"
+              "fall_fraction,episode_length_s,pos_bias_active,success_0_stairs,level_0_stairs")
+    rows = [f"{i},{i * 100},{i * 2.0},0.1,1.0,{1 - i / 30},5.0,1,{i / 30},{i % 3}" for i in range(1, 31)]
+    (tmp_path / "progress.csv").write_text(header + "\n" + "\n".join(rows) + "\n")
+    info = write_learning_curve(tmp_path / "progress.csv", tmp_path, every=10)
+    lines = (tmp_path / "training_curve.csv").read_text().strip().splitlines()
+    assert lines[0].startswith("iteration,env_steps,wall_time_s")
+    assert [l.split(",")[0] for l in lines[1:]] == ["1", "11", "21", "30"]
+    assert info["iterations"] == 30
+    assert (tmp_path / "training_curve.png").read_bytes()[:4] == b"\x89PNG"
+    assert np.isclose(float(lines[-1].split(",")[-2]), 1.0)
