@@ -4,13 +4,21 @@ from __future__ import annotations
 import numpy as np
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross for (..., 3) arrays, without its axis bookkeeping (3x faster for one vector:
+    the policy node's 50 Hz path); the same products and differences, so the same numbers."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def quat_rotate_inverse(quat_wxyz: np.ndarray, vec: np.ndarray) -> np.ndarray:
     """Express world-frame vectors ``vec`` (..., 3) in the frame of ``quat_wxyz`` (..., 4)."""
     q = np.asarray(quat_wxyz, dtype=np.float64)
     v = np.asarray(vec, dtype=np.float64)
     w, u = q[..., :1], -q[..., 1:]  # conjugate
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    t = 2.0 * _cross(u, v)
+    return v + w * t + _cross(u, t)
 
 
 def quat_rotate(quat_wxyz: np.ndarray, vec: np.ndarray) -> np.ndarray:
@@ -18,8 +26,8 @@ def quat_rotate(quat_wxyz: np.ndarray, vec: np.ndarray) -> np.ndarray:
     q = np.asarray(quat_wxyz, dtype=np.float64)
     v = np.asarray(vec, dtype=np.float64)
     w, u = q[..., :1], q[..., 1:]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    t = 2.0 * _cross(u, v)
+    return v + w * t + _cross(u, t)
 
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -59,7 +59,7 @@ def make_actor(folder: Path, hidden=DEFAULT_HIDDEN, seed: int = 0, kind: str = "
 
 
 def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
-                  log=print) -> dict:
+                  priority: int = 0, log=print) -> dict:
     import rclpy
     from geometry_msgs.msg import PoseStamped
     from rclpy.experimental import EventsExecutor
@@ -76,11 +76,18 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
     settings = load_settings(overrides={
         "auto_start": True, "model_path": str(model_path.resolve()),
         # The untrained actor falls over: keep it RUNNING, so every tick does the full work.
-        "safety": {"tilt_limit_rad": 3.15}})
+        "safety": {"tilt_limit_rad": 3.15}, "realtime_thread_priority": priority})
     sim_seconds = seconds + WARMUP_S + 10.0
     sim = subprocess.Popen(
         [sys.executable, "-m", "ascento_sim_bridge.node", "--set", "clock_mode=realtime",
          "--duration", f"{sim_seconds:.1f}"], env=env, stderr=subprocess.PIPE, text=True)
+    if priority > 0:
+        from ascento_policy.loop_timing import tune_realtime_thread
+
+        # Before rclpy.init: the DDS threads inherit the policy, so none of them can be
+        # preempted by other processes while holding a lock the loop waits for.
+        for note in tune_realtime_thread(priority):
+            log(f"realtime: {note}")
     rclpy.init()
     node = None
     try:
@@ -108,27 +115,38 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
         executor = EventsExecutor()
         executor.add_node(node)
         executor.add_node(teleop)
-        node.start_realtime_loop()
-        deadline = time.monotonic() + 30.0
-        while node.controller.safety.state.value == "DAMPING" and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.1)
-        if node.controller.safety.state.value == "DAMPING":
-            raise RuntimeError(f"the policy never started: {node.controller.safety.current_fault}")
-        end_warmup = time.monotonic() + WARMUP_S
-        while time.monotonic() < end_warmup:
-            executor.spin_once(timeout_sec=0.1)
+        phase = {"name": "waiting for RUNNING", "until": time.monotonic() + 30.0}
+        base = {}
+
+        def should_stop() -> bool:
+            now = time.monotonic()
+            safety = node.controller.safety
+            if phase["name"] == "waiting for RUNNING":
+                if safety.state.value != "DAMPING":
+                    phase.update(name="warm-up", until=now + WARMUP_S)
+                elif now > phase["until"]:
+                    raise RuntimeError(f"the policy never started: {safety.current_fault}")
+            elif phase["name"] == "warm-up" and now >= phase["until"]:
+                schedule = node.schedule
+                base.update(ticks=schedule.ticks, missed=schedule.missed_ticks,
+                            overruns=schedule.overruns)
+                node.stats.reset()
+                log(f"measuring {seconds:g} s ...")
+                phase.update(name="measuring", until=now + seconds)
+            elif phase["name"] == "measuring" and now >= phase["until"]:
+                return True
+            return False
+
+        node.run_realtime(executor, should_stop)
         schedule = node.schedule
-        base = (schedule.ticks, schedule.missed_ticks, schedule.overruns)
-        node.stats.reset()
-        log(f"measuring {seconds:g} s ...")
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.1)
         summary = node.summary()
-        node.stop_realtime_loop()
+        base = (base["ticks"], base["missed"], base["overruns"])
         result = {
             "seconds": seconds,
             "network": node.actor.network.kind,
+            "realtime_thread_priority": priority,
+            "load_average_1min": os.getloadavg()[0],
+            "cpus": os.cpu_count(),
             "model": str(model_path) if model else f"untrained MLP 27-{'-'.join(map(str, DEFAULT_HIDDEN))}-6",
             "fingerprint": node.fingerprint,
             "ticks": schedule.ticks - base[0],
@@ -138,7 +156,7 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                 "compute_ms_p50", "compute_ms_p99", "compute_ms_max", "bare_inference_ms_p50",
                 "bare_inference_ms_p99", "period_error_ms_p50", "period_error_ms_p99",
                 "period_error_ms_max", "sensor_to_command_ms_p50", "sensor_to_command_ms_p99",
-                "loop_rate_hz", "state")},
+                "loop_rate_hz", "gc_in_slack_ms_max", "state")},
             "restarts_after_faults": len(restarts),
             "faults": {k: v for k, v in summary.items() if k.startswith("fault_") and v},
         }
@@ -173,6 +191,9 @@ def add_parser(subparsers) -> None:
                         help="measured time after a 3 s warm-up (600 for the 10-minute target)")
     parser.add_argument("--format", choices=("onnx", "torchscript"), default="onnx",
                         help="format of the default untrained actor")
+    parser.add_argument("--priority", type=int, default=0,
+                        help="SCHED_FIFO priority of the policy loop thread (0 = default "
+                        "scheduler; the robot computer runs it with a priority)")
     parser.add_argument("--model", default=None,
                         help="actor to run (default: an untrained MLP of the training shape)")
     parser.set_defaults(func=_main)
@@ -180,7 +201,7 @@ def add_parser(subparsers) -> None:
 
 def _main(args) -> int:
     log = (lambda text: print(text, file=sys.stderr)) if args.json else print
-    result = run_benchmark(args.seconds, args.model, args.format, log=log)
+    result = run_benchmark(args.seconds, args.model, args.format, args.priority, log=log)
     if args.json:
         print(json.dumps(result))
     else:

@@ -115,6 +115,12 @@ def run_args(args, ros_args: list[str]) -> int:
         extra += ["-r", f"__ns:={args.namespace}"]
     if extra and not ros_args:
         ros_args = ["--ros-args"]
+    if settings.realtime_thread_priority > 0:
+        from ascento_policy.loop_timing import tune_realtime_thread
+
+        # Before rclpy.init, so that the DDS threads inherit it (no priority inversion).
+        for note in tune_realtime_thread(settings.realtime_thread_priority):
+            print(f"ascento policy: realtime: {note}", file=sys.stderr)
     rclpy.init(args=["ascento_policy", *ros_args, *extra])
     node = None
     try:

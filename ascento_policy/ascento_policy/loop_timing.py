@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import gc
 import os
 import threading
 import time
@@ -115,6 +116,7 @@ class LoopStats:
         self.inference_s = RollingStats(capacity)  # the network call alone
         self.sensor_to_command_s = RollingStats(capacity)  # command publish - sensor stamp
         self.tick_interval_s = RollingStats(capacity)
+        self.gc_s = RollingStats(capacity)  # garbage collection in the slack after a tick
         self._last_tick_s: float | None = None
 
     def tick_started(self, now_s: float) -> None:
@@ -158,9 +160,16 @@ def tune_realtime_thread(priority: int = 0) -> list[str]:
 
 
 class RealtimeLoop:
-    """A dedicated thread calling ``tick(deadline_ns, period_error_ns)`` at absolute deadlines."""
+    """Calls ``tick(deadline_ns, woke_ns)`` at absolute deadlines on CLOCK_MONOTONIC.
 
-    def __init__(self, period_s: float, tick, stats: LoopStats, priority: int = 0, log=print):
+    ``run(should_stop, idle)`` runs in the calling thread and hands the time between ticks to
+    ``idle(timeout_s)`` (the ROS executor's spin_once) until ``guard_s`` before the deadline, then
+    sleeps to the deadline: one thread, so callbacks never hold the GIL when a tick is due.
+    ``start()`` runs the same loop in a thread of its own (no idle work).
+    """
+
+    def __init__(self, period_s: float, tick, stats: LoopStats, priority: int = 0, log=print,
+                 guard_s: float = 0.001):
         self.period_ns = int(round(period_s * 1e9))
         self.schedule = DeadlineSchedule(
             self.period_ns, DeadlineSchedule.aligned(time.monotonic_ns() + self.period_ns,
@@ -169,24 +178,70 @@ class RealtimeLoop:
         self._stats = stats
         self._priority = priority
         self._log = log
+        self._guard_ns = int(guard_s * 1e9)
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="policy-loop", daemon=True)
+        self._thread: threading.Thread | None = None
 
     def start(self) -> None:
+        self._thread = threading.Thread(target=self.run, name="policy-loop", daemon=True)
         self._thread.start()
 
     def stop(self, timeout_s: float = 1.0) -> None:
         self._stop.set()
-        self._thread.join(timeout_s)
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout_s)
 
-    def _run(self) -> None:
+    def run(self, should_stop=None, idle=None) -> None:
         for note in tune_realtime_thread(self._priority):
             self._log(f"realtime loop: {note}")
         schedule = self.schedule
-        while not self._stop.is_set():
+        collector = SlackCollector(self._stats)
+        try:
+            self._run(schedule, collector, should_stop, idle)
+        finally:
+            collector.restore()
+
+    def _run(self, schedule, collector, should_stop, idle) -> None:
+        while not self._stop.is_set() and not (should_stop is not None and should_stop()):
+            if idle is not None:
+                while True:
+                    remaining_ns = schedule.next_deadline_ns - self._guard_ns - time.monotonic_ns()
+                    if remaining_ns <= 0:
+                        break
+                    idle(remaining_ns / 1e9)
             sleep_until_monotonic_ns(schedule.next_deadline_ns)
             woke_ns = time.monotonic_ns()
             deadline_ns, missed = schedule.wake(woke_ns)
             self._stats.period_error_s.add((woke_ns - deadline_ns) / 1e9)
             self._tick(deadline_ns, woke_ns)
             schedule.done(time.monotonic_ns())
+            collector.after_tick()
+
+
+class SlackCollector:
+    """Python's garbage collector, run in the slack right after a tick instead of whenever an
+    allocation count trips it (a full collection of a process holding torch takes milliseconds
+    and was the cause of late wake-ups). Objects alive at the start are frozen (never scanned).
+    Generation 0 after every tick, 1 every second, 2 every minute; times in ``stats.gc_s``.
+    """
+
+    def __init__(self, stats: LoopStats, ticks_per_gen1: int = 50, ticks_per_gen2: int = 3000):
+        self._stats = stats
+        self._was_enabled = gc.isenabled()
+        self._ticks = 0
+        self._gen1, self._gen2 = ticks_per_gen1, ticks_per_gen2
+        gc.collect()
+        gc.freeze()
+        gc.disable()
+
+    def after_tick(self) -> None:
+        self._ticks += 1
+        generation = 2 if self._ticks % self._gen2 == 0 else 1 if self._ticks % self._gen1 == 0 else 0
+        start = time.perf_counter()
+        gc.collect(generation)
+        self._stats.gc_s.add(time.perf_counter() - start)
+
+    def restore(self) -> None:
+        gc.unfreeze()
+        if self._was_enabled:
+            gc.enable()

@@ -120,14 +120,24 @@ class PolicyNode(Node):
         self._command_msg = JointState()
         self._command_msg.name = list(self.robot.joint_names)
 
+    def make_realtime_loop(self) -> RealtimeLoop:
+        self._loop = RealtimeLoop(self.period_s, self._realtime_tick, self.stats,
+                                  priority=self.settings.realtime_thread_priority,
+                                  log=self.get_logger().warning,
+                                  guard_s=self.settings.realtime_guard_s)
+        return self._loop
+
+    def run_realtime(self, executor, should_stop=None) -> None:
+        """The realtime loop in this thread; callbacks run in the slack between ticks."""
+        loop = self._loop or self.make_realtime_loop()
+        loop.run(should_stop, idle=lambda timeout_s: executor.spin_once(timeout_sec=timeout_s))
+
     def start_realtime_loop(self) -> None:
+        """The realtime loop in a thread of its own (for callers that spin elsewhere)."""
         if self.lockstep:
             return
         sys.setswitchinterval(REALTIME_SWITCH_INTERVAL_S)
-        self._loop = RealtimeLoop(self.period_s, self._realtime_tick, self.stats,
-                                  priority=self.settings.realtime_thread_priority,
-                                  log=self.get_logger().warning)
-        self._loop.start()
+        self.make_realtime_loop().start()
 
     def stop_realtime_loop(self) -> None:
         if self._loop is not None:
@@ -364,6 +374,7 @@ class PolicyNode(Node):
             "bare_inference_ms_p99": s.inference_s.percentile(99) * ms,
             "sensor_to_command_ms_p50": s.sensor_to_command_s.percentile(50) * ms,
             "sensor_to_command_ms_p99": s.sensor_to_command_s.percentile(99) * ms,
+            "gc_in_slack_ms_max": s.gc_s.max * ms,
             **{f"fault_{k}": v for k, v in c.safety.counters.faults.items()},
             "transitions": c.safety.counters.transitions,
             "action_clipped": c.decoder.counters.action_clipped,
@@ -427,18 +438,20 @@ def resolve_model_path(path: str):
 
 
 def spin(node: PolicyNode, *, duration_s: float | None = None) -> None:
+    """Lockstep: spin (ticks run in the sensor callbacks). Realtime: the deadline loop in this
+    thread, spinning the executor between ticks."""
     from rclpy.experimental import EventsExecutor
 
     executor = EventsExecutor(context=node.context)
     executor.add_node(node)
-    node.start_realtime_loop()
+    end = None if duration_s is None else time.monotonic() + duration_s
+    expired = (lambda: False) if end is None else (lambda: time.monotonic() >= end)
     try:
-        if duration_s is None:
-            executor.spin()
+        if node.lockstep:
+            while rclpy.ok(context=node.context) and not expired():
+                executor.spin_once(timeout_sec=0.1)
         else:
-            end = time.monotonic() + duration_s
-            while rclpy.ok(context=node.context) and time.monotonic() < end:
-                executor.spin_once(timeout_sec=min(0.1, max(0.0, end - time.monotonic())))
+            node.run_realtime(executor, lambda: expired() or not rclpy.ok(context=node.context))
     finally:
         node.stop_realtime_loop()
         executor.remove_node(node)

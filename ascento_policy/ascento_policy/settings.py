@@ -85,8 +85,13 @@ class PolicySettings:
         20, "inferences run at startup before the loop (first calls are slow)", check=positive)
     diagnostics_period_s: float = field(1.0, "period of /diagnostics", check=positive)
     realtime_thread_priority: int = field(
-        0, "SCHED_FIFO priority of the realtime loop thread (0 = leave the default scheduler; "
-        "needs CAP_SYS_NICE)", check=non_negative)
+        0, "SCHED_FIFO priority of the process, set before rclpy starts its threads so that "
+        "they all inherit it (0 = leave the default scheduler; needs CAP_SYS_NICE)",
+        check=non_negative)
+    realtime_guard_s: float = field(
+        0.002, "realtime loop: callbacks stop this long before each deadline so that none is "
+        "running when a tick is due (messages arriving then wait for the tick to finish)",
+        check=non_negative)
     imu: ImuSettings = field(ImuSettings(), "IMU mounting and fallback")
     safety: SafetySettings = field(SafetySettings(), "safety state machine thresholds")
 

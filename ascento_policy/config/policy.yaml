@@ -8,7 +8,8 @@ policy:
   auto_start: false         # true: STAND_UP as soon as sensors are fresh (sim, benchmarks)
   warmup_inferences: 20
   diagnostics_period_s: 1.0
-  realtime_thread_priority: 0       # SCHED_FIFO priority of the loop thread, 0 = default scheduler
+  realtime_thread_priority: 0       # SCHED_FIFO priority of the process, 0 = default scheduler
+  realtime_guard_s: 0.002           # no callbacks this long before each deadline
   imu:
     mounting_rotation_wxyz: [1.0, 0.0, 0.0, 0.0]   # imu_link in base_link
     orientation_fallback: accelerometer            # accelerometer | refuse

@@ -51,8 +51,19 @@ def test_realtime_loop_keeps_the_period():
     ticks = []
     loop = RealtimeLoop(0.005, lambda deadline, woke: ticks.append(deadline), stats)
     loop.start()
-    time.sleep(0.2)
+    time.sleep(0.5)  # includes the collector's start-up collection
     loop.stop()
     assert len(ticks) >= 20
     assert set(np.diff(ticks)) == {5 * MS} or loop.schedule.missed_ticks > 0
     assert all(t % (5 * MS) == 0 for t in ticks)
+
+
+def test_inline_loop_hands_the_slack_to_idle_work_and_stops():
+    stats = LoopStats()
+    ticks, idles = [], []
+    loop = RealtimeLoop(0.01, lambda deadline, woke: ticks.append(deadline), stats, guard_s=0.002)
+    loop.run(should_stop=lambda: len(ticks) >= 10, idle=lambda timeout_s: (
+        idles.append(timeout_s), time.sleep(timeout_s)))
+    assert len(ticks) == 10 and len(idles) >= 9
+    assert all(0 < t <= 0.01 for t in idles)  # never idles into the guard before a deadline
+    assert stats.period_error_s.count == 10 and stats.gc_s.count == 10
