@@ -1,0 +1,1 @@
+"""Simulated Ascento: MuJoCo twin behind the real robot's ROS interfaces (docs/interfaces.md)."""
