@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu, JointState
@@ -44,6 +45,8 @@ class LockstepHarness:
                               LATCHED_QOS)
         d.create_subscription(String, "policy/contract_fingerprint",
                               lambda m: self.fingerprints.append(m.data), LATCHED_QOS)
+        self.diagnostics = []
+        d.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics.append, 10)
         self.clients = {name: d.create_client(Trigger, f"policy/{name}")
                         for name in ("start", "stop", "reset_estop")}
         self.executor = SingleThreadedExecutor()

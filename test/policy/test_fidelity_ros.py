@@ -137,3 +137,76 @@ def test_policy_observation_equals_training_observation(tmp_path):
         assert np.any(observations[periods - 1][-6:] != 0)
     finally:
         rclpy.try_shutdown()
+
+
+def shipped_actors() -> list[Path]:
+    """Trained actors under models/actors/<name>/ (random test exports say so and are skipped)."""
+    import json
+
+    from ascento_core.paths import models_dir
+
+    found = []
+    for metadata in sorted((models_dir() / "actors").glob("*/metadata.json")):
+        training = json.loads(metadata.read_text()).get("training", {})
+        if "random" in str(training.get("note", "")):
+            continue
+        for name in ("actor.onnx", "policy.onnx", "actor.pt", "policy.pt"):
+            if (metadata.parent / name).is_file():
+                found.append(metadata.parent / name)
+                break
+    return found
+
+
+GOAL_WORLD = np.array([1.5, 0.0])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("actor", shipped_actors() or [pytest.param(None, marks=pytest.mark.skip(
+    reason="no trained actor ships under models/actors/ yet"))])
+def test_trained_actor_reaches_its_goal_through_the_stack(actor):
+    """Flat ground, goal 1.5 m ahead; teleop = the goal relative to the robot from ground truth
+    (what an operator steering at a fixed target does). Success as in the paper: within 0.2 m
+    at the end of a 6 s episode."""
+    sim_config = pytest.importorskip("ascento_sim_bridge.config")
+    from nav_msgs.msg import Odometry
+    from rclpy.executors import SingleThreadedExecutor
+
+    from ascento_sim_bridge.node import SENSOR_QOS, SimNode
+
+    rclpy.init()
+    try:
+        sim = SimNode(sim_config.load_sim_config(overrides={"clock_mode": "lockstep"}))
+        policy = build_node(load_settings(overrides={
+            "auto_start": True, "safety": {"stand_up_time_s": 0.5}}), model_path=actor,
+            parameter_overrides=[Parameter("use_sim_time", value=True)])
+        teleop = rclpy.create_node("goal_teleop")
+        goal_pub = teleop.create_publisher(PoseStamped, "goal_pose", COMMAND_QOS)
+        final = {}
+
+        def on_odom(msg):
+            p, q = msg.pose.pose.position, msg.pose.pose.orientation
+            yaw = float(yaw_from_quat(np.array([q.w, q.x, q.y, q.z])))
+            rel = quat_rotate(quat_from_yaw(np.array(-yaw)),
+                              np.array([GOAL_WORLD[0] - p.x, GOAL_WORLD[1] - p.y, 0.0]))
+            goal = PoseStamped()
+            goal.pose.position.x, goal.pose.position.y = float(rel[0]), float(rel[1])
+            goal.pose.position.z = 0.42
+            goal.pose.orientation.w = 1.0
+            goal_pub.publish(goal)
+            final["xy"] = np.array([p.x, p.y])
+
+        teleop.create_subscription(Odometry, "sim_ground_truth/odom", on_odom, SENSOR_QOS)
+        executor = SingleThreadedExecutor()
+        for node in (sim, policy, teleop):
+            executor.add_node(node)
+        for _ in range(300):
+            if sim.joint_state_pub.get_subscription_count() and \
+                    policy.command_pub.get_subscription_count() and sim.odom_pub.get_subscription_count():
+                break
+            executor.spin_once(timeout_sec=0.01)
+        sim.run(executor, duration_s=6.5)
+        distance = float(np.linalg.norm(final["xy"] - GOAL_WORLD))
+        assert policy.controller.safety.state.value == "RUNNING", policy.controller.safety.transitions
+        assert distance < 0.2, f"ended {distance:.2f} m from the goal"
+    finally:
+        rclpy.try_shutdown()

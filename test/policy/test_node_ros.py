@@ -60,6 +60,13 @@ def test_damping_first_then_stand_up_and_run_with_stamped_commands(harness):
     running = h.step(k)
     assert len(running.position) == 6 and len(running.velocity) == 6
     assert h.node.schedule.missed_ticks == 0
+    ours = lambda: [st for m in h.diagnostics for st in m.status  # noqa: E731
+                    if st.hardware_id == h.node.fingerprint]
+    h.spin_until(lambda: ours(), what="/diagnostics of the policy node")
+    values = {kv.key: kv.value for kv in ours()[0].values}
+    for key in ("loop_rate_hz", "period_error_ms_p99", "compute_ms_p99", "state", "missed_ticks",
+                "fault_stale_imu", "clamped_position", "fingerprint"):
+        assert key in values, key
 
 
 def test_estop_latch_and_reset_over_services(harness):
