@@ -34,6 +34,10 @@ setup(
     description="MuJoCo simulated Ascento node with the real robot's ROS interfaces.",
     license="BSD-3-Clause",
     entry_points={
-
+        "ascento.commands": [
+            "sim = ascento_sim_bridge.cli:add_sim_parser",
+            "demo = ascento_sim_bridge.cli:add_demo_parser",
+        ],
+        "ascento.benchmarks": ["sim = ascento_sim_bridge.cli:add_bench_parser"],
     },
 )

@@ -53,7 +53,7 @@ class BalanceController:
     stretches the legs (taller), > 1 crouches. The hips keep the wheels under the base.
     """
 
-    def __init__(self, robot: RobotSpec, gains=(30.0, 6.0, 5.0, 8.0),
+    def __init__(self, robot: RobotSpec, gains=(45.0, 6.0, 2.0, 12.0),
                  height_schedule=((0.0, 1.0),), control_period_s: float = 0.02):
         self.robot = robot
         self.gains = gains
