@@ -164,9 +164,11 @@ def add_bench_parser(subparsers) -> None:
     parser = subparsers.add_parser(
         "sim", help="lockstep realtime factor and realtime pacing error of the sim node",
         description="lockstep_rtf: sim seconds per wall second with the sim node in its own "
-        "process and a minimal controller (hold pose, subscribing imu + joint_states) answering "
-        "every period over DDS. realtime_period_error_ms_*: wall time of each control period "
-        "start minus its deadline, realtime mode, same controller.")
+        "process and a minimal controller (hold pose, subscribing joint_states) answering "
+        "every period over DDS; lockstep_rtf_imu_and_joint_states: the same controller "
+        "subscribing imu as well, as the policy node does. realtime_period_error_ms_*: wall "
+        "time of each control period start minus its deadline, realtime mode. Figures depend "
+        "on the machine's load: the load average is printed with them.")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--seconds", type=float, default=20.0,
                         help="lockstep sim seconds (default 20)")
@@ -175,7 +177,8 @@ def add_bench_parser(subparsers) -> None:
     parser.set_defaults(func=run_bench)
 
 
-def _drive(robot, overrides, seconds, lockstep: bool, env) -> tuple[float, dict, int]:
+def _drive(robot, overrides, seconds, lockstep: bool, env, use_imu: bool = False
+           ) -> tuple[float, dict, int]:
     import rclpy
     from rclpy.experimental import EventsExecutor
 
@@ -186,7 +189,8 @@ def _drive(robot, overrides, seconds, lockstep: bool, env) -> tuple[float, dict,
     with SimProcess(overrides, duration_s=seconds, env=env) as sim:
         rclpy.init()
         try:
-            client = ControllerClient(robot, HoldController(robot), lockstep=lockstep)
+            client = ControllerClient(robot, HoldController(robot), lockstep=lockstep,
+                                      use_imu=use_imu)
             executor = EventsExecutor()
             executor.add_node(client)
             spin_until(executor, lambda: not sim.running(), timeout_s=60.0 + 5.0 * seconds,
@@ -221,6 +225,8 @@ def run_bench(args) -> int:
 
     lockstep_rtf, lockstep, answered = _drive(robot, ["clock_mode=lockstep"], args.seconds,
                                               True, env)
+    imu_rtf, imu_lockstep, _ = _drive(robot, ["clock_mode=lockstep"], args.seconds, True, env,
+                                      use_imu=True)
     _, realtime, _ = _drive(robot, ["clock_mode=realtime"], args.realtime_seconds, False, env)
     figures = {
         "lockstep_rtf": lockstep_rtf,
@@ -228,6 +234,8 @@ def run_bench(args) -> int:
         "lockstep_periods_answered": answered,
         "lockstep_timeouts": lockstep.get("lockstep_timeouts"),
         "lockstep_stale_commands": lockstep.get("stale_commands"),
+        "lockstep_rtf_imu_and_joint_states": imu_rtf,
+        "lockstep_timeouts_imu_and_joint_states": imu_lockstep.get("lockstep_timeouts"),
         "realtime_period_error_ms_p50": realtime.get("period_error_ms_p50"),
         "realtime_period_error_ms_p99": realtime.get("period_error_ms_p99"),
         "realtime_period_error_ms_max": realtime.get("period_error_ms_max"),

@@ -22,7 +22,7 @@ from ascento_sim_bridge.node import COMMAND_QOS, SENSOR_QOS, stamp_msg, stamp_ns
 class ControllerClient(Node):
     def __init__(self, robot: RobotSpec, controller, *, control_period_s: float = 0.02,
                  sensor_period_s: float = 0.004, node_name: str = "ascento_scripted_controller",
-                 lockstep: bool = True, on_answer=None):
+                 lockstep: bool = True, use_imu: bool = True, on_answer=None):
         super().__init__(node_name)
         self.robot = robot
         self.controller = controller
@@ -39,7 +39,11 @@ class ControllerClient(Node):
         self.first_answer: tuple[int, float] | None = None  # (stamp ns, monotonic s)
         self.last_answer: tuple[int, float] | None = None
         self.publisher = self.create_publisher(JointState, "joint_commands", COMMAND_QOS)
-        self.create_subscription(Imu, "imu", self._on_imu, SENSOR_QOS)
+        self.use_imu = use_imu  # False: a controller of joint states alone (minimal client)
+        if use_imu:
+            self.create_subscription(Imu, "imu", self._on_imu, SENSOR_QOS)
+        else:
+            self._imu = (None, np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))
         self.create_subscription(JointState, "joint_states", self._on_joints, SENSOR_QOS)
         self._msg = JointState()
         self._msg.name = list(robot.joint_names)
@@ -61,7 +65,9 @@ class ControllerClient(Node):
         self._maybe_answer()
 
     def _maybe_answer(self) -> None:
-        if self._imu is None or self._joints is None or self._imu[0] != self._joints[0]:
+        if self._imu is None or self._joints is None:
+            return
+        if self.use_imu and self._imu[0] != self._joints[0]:
             return
         stamp = self._joints[0]
         if self.lockstep:

@@ -116,7 +116,7 @@ class SimConfig:
                                            "command before stepping on without it, s",
                                            check=positive)
     lockstep_start_wait_s: float = field(30.0, "lockstep: wall time to wait for a controller "
-                                         "(imu/joint_states subscribed, joint_commands "
+                                         "(joint_states subscribed, joint_commands "
                                          "published) before the first period, s", check=positive)
     actuator_latency_s: float = field(0.0, "delay from command to motor torque, s; a whole "
                                       "number of physics steps", check=non_negative)

@@ -297,11 +297,12 @@ class SimNode(Node):
         return mono_anchor_ns
 
     def _await_controller(self, executor) -> None:
-        """Lockstep starts once a controller is matched on both sides (or after the wait)."""
+        """Lockstep starts once a controller is matched (joint_states subscribed, joint_commands
+        published), or after the wait."""
         deadline = time.monotonic() + self.config.lockstep_start_wait_s
         while time.monotonic() < deadline and rclpy.ok(context=self.context):
-            if (self.imu_pub.get_subscription_count() > 0
-                    and self.joint_state_pub.get_subscription_count() > 0
+            # joint_states carries the stamps a controller answers; imu is optional for it.
+            if (self.joint_state_pub.get_subscription_count() > 0
                     and self.command_sub.get_publisher_count() > 0):
                 return
             executor.spin_once(timeout_sec=0.01)
