@@ -410,9 +410,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.render and not os.environ.get("MUJOCO_GL"):
         # MuJoCo reads MUJOCO_GL once, at its first import: choose, then start afresh with it.
-        from ascento_sim_bridge.render import RenderError, probe_gl_backend
+        from ascento_sim_bridge.render import RenderError, check_output_path, probe_gl_backend
 
         try:
+            check_output_path(args.render)
             backend = probe_gl_backend()
         except RenderError as error:
             print(f"ascento_sim: {error}", file=sys.stderr)
