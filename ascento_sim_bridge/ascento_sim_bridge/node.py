@@ -141,6 +141,7 @@ class SimNode(Node):
         return sample_ns if self.lockstep else self._wall_anchor_ns + (sample_ns - self._sim_anchor_ns)
 
     def publish_sample(self, sample: SensorSample, index_in_episode: int) -> None:
+        self._last_sample = sample
         stamp = stamp_msg(self._stamp_ns(sample.stamp_ns))
         if self.clock_pub is not None and sample.period_start:
             self._clock_msg.clock = stamp
@@ -202,7 +203,25 @@ class SimNode(Node):
             message="damping (no valid command within the timeout)" if status["in_damping"]
             else "following commands",
             values=[KeyValue(key=k, value=str(v)) for k, v in status.items()])
-        msg = DiagnosticArray(status=[summary])
+        statuses = [summary]
+        sample = getattr(self, "_last_sample", None)
+        mode = "damping (timeout)" if status["in_damping"] else (
+            "damping command" if self.sim.watchdog.active(self.sim.time_s) is not None
+            and self.sim.watchdog.active(self.sim.time_s).is_damping else "pd")
+        for index, joint in enumerate(self.robot.joints):
+            values = {"mode": mode, "control": joint.control, "kp": joint.kp, "kd": joint.kd,
+                      "torque_limit_nm": joint.torque_limit_nm}
+            if sample is not None:
+                values.update(position_rad=float(sample.joint_position_rad[index]),
+                              velocity_rad_s=float(sample.joint_velocity_rad_s[index]),
+                              effort_nm=float(sample.joint_effort_nm[index]))
+            saturated = sample is not None and abs(values["effort_nm"]) >= joint.torque_limit_nm - 1e-9
+            statuses.append(DiagnosticStatus(
+                name=f"ascento_sim: motor {joint.name}", hardware_id="mujoco",
+                level=DiagnosticStatus.WARN if saturated else DiagnosticStatus.OK,
+                message="torque limit" if saturated else mode,
+                values=[KeyValue(key=k, value=str(v)) for k, v in values.items()]))
+        msg = DiagnosticArray(status=statuses)
         msg.header.stamp = stamp_msg(self._stamp_ns(now_ns))
         self.diagnostics_pub.publish(msg)
 

@@ -108,6 +108,7 @@ class SimRobot:
         self.episode_start_step = 0
         self.pushes = 0
         self.overspeed_samples = 0
+        self._unstable_before = 0
         self.reset()
 
     # ---- construction -------------------------------------------------------------------
@@ -193,6 +194,7 @@ class SimRobot:
     def reset(self) -> None:
         """Restart the episode: spawn pose, default joint angles, at rest, motors in damping."""
         model, data = self.model, self.data
+        self._unstable_before += self._physics_instabilities_now()
         mujoco.mj_resetData(model, data)
         if self._has_free_base:
             data.qpos[0:3] = self.spawn_position_m
@@ -370,7 +372,19 @@ class SimRobot:
             "episode": self.episode,
         }, sort_keys=True)
 
+    def _physics_instabilities_now(self) -> int:
+        """MuJoCo's own count of NaN/huge states this episode (it resets the state on each)."""
+        warnings = self.data.warning
+        return int(warnings[mujoco.mjtWarning.mjWARN_BADQPOS].number
+                   + warnings[mujoco.mjtWarning.mjWARN_BADQVEL].number
+                   + warnings[mujoco.mjtWarning.mjWARN_BADQACC].number)
+
+    @property
+    def physics_instabilities(self) -> int:
+        return self._unstable_before + self._physics_instabilities_now()
+
     def status(self) -> dict:
         return {**self.counters.as_dict(), "in_damping": self.in_damping,
                 "episode": self.episode, "pushes": self.pushes,
-                "overspeed_samples": self.overspeed_samples, "sim_time_s": self.time_s}
+                "overspeed_samples": self.overspeed_samples,
+                "physics_instabilities": self.physics_instabilities, "sim_time_s": self.time_s}
