@@ -10,10 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -101,16 +98,12 @@ def replay_commands(bag: Path, extra_sets: list[str], timeout_s: float = 120.0) 
     from rclpy.executors import SingleThreadedExecutor
 
     from ascento_sim_bridge.client import ControllerClient
+    from ascento_sim_bridge.launch import SimProcess, spin_until
 
     robot = load_robot()
     recording = load_recording(bag, robot)
     duration_s = len(recording.commands) * 0.02 + 0.1
     sets = sim_overrides(recording) + list(extra_sets)
-    command = [sys.executable, "-m", "ascento_sim_bridge.node", "--duration", str(duration_s)]
-    for item in sets:
-        command += ["--set", item]
-    sim = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                           env=dict(os.environ))
     replayed_stamps, replayed_positions = [], []
     queue = list(recording.commands)
 
@@ -119,25 +112,22 @@ def replay_commands(bag: Path, extra_sets: list[str], timeout_s: float = 120.0) 
         replayed_positions.append(reading.joint_position_rad.copy())
         return queue.pop(0) if queue else JointCommand.damping(robot)
 
-    rclpy.init()
-    client = None
-    try:
-        client = ControllerClient(robot, controller, node_name="ascento_replay")
-        executor = SingleThreadedExecutor()
-        executor.add_node(client)
-        deadline = time.monotonic() + timeout_s
-        while queue and time.monotonic() < deadline and sim.poll() is None:
-            executor.spin_once(timeout_sec=0.05)
-        executor.shutdown()
-    finally:
-        if client is not None:
-            client.destroy_node()
-        rclpy.try_shutdown()
-        sim.terminate()
-        _, stderr = sim.communicate(timeout=20)
-    if queue:
-        raise RuntimeError(f"replay stopped with {len(queue)} of {len(recording.commands)} commands "
-                           f"left; sim said: {stderr[-2000:]}")
+    with SimProcess(sets, duration_s=duration_s) as sim:
+        rclpy.init()
+        client = None
+        try:
+            client = ControllerClient(robot, controller, node_name="ascento_replay")
+            executor = SingleThreadedExecutor()
+            executor.add_node(client)
+            spin_until(executor, lambda: not queue, timeout_s=timeout_s, sim=sim)
+            executor.shutdown()
+        finally:
+            if client is not None:
+                client.destroy_node()
+            rclpy.try_shutdown()
+        if queue:
+            raise RuntimeError(f"replay stopped with {len(queue)} of {len(recording.commands)} "
+                               f"commands left; sim log: {sim.log()[-2000:]}")
     n = len(recording.commands)
     result = {"bag": str(bag), "commands_replayed": n, "rejected_in_recording": recording.rejected,
               "sim_overrides": sets}

@@ -5,9 +5,6 @@ and the recorder in this process. Replaying its joint_commands into a fresh lock
 recorded terrain must give the recorded joint trajectory (lockstep is deterministic), and a
 changed twin (friction) must show up as a non-zero error.
 """
-import os
-import subprocess
-import sys
 import time
 
 import pytest
@@ -21,6 +18,7 @@ from ascento_record.recorder import load_record_config, make_recorder  # noqa: E
 from ascento_record.replay import replay_commands  # noqa: E402
 from ascento_sim_bridge.client import ControllerClient  # noqa: E402
 from ascento_sim_bridge.controllers import BalanceController  # noqa: E402
+from ascento_sim_bridge.launch import SimProcess  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 PERIODS = 60
@@ -29,11 +27,8 @@ PERIODS = 60
 @pytest.fixture(scope="module")
 def recorded_bag(tmp_path_factory):
     bag = tmp_path_factory.mktemp("rec") / "bag"
-    sim = subprocess.Popen([sys.executable, "-m", "ascento_sim_bridge.node", "--duration", "3.0",
-                            "--set", "clock_mode=lockstep", "--set", "terrain.kind=step",
-                            "--set", "terrain.params.height_m=0.14", "--set", "seed=7"],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                           env=dict(os.environ))
+    sim = SimProcess(["clock_mode=lockstep", "terrain.kind=step", "terrain.params.height_m=0.14",
+                      "seed=7"], duration_s=3.0).__enter__()
     robot = load_robot()
     answered = []
     rclpy.init()
@@ -59,8 +54,7 @@ def recorded_bag(tmp_path_factory):
         recorder_node.destroy_node()
     finally:
         rclpy.try_shutdown()
-        sim.terminate()
-        sim.communicate(timeout=20)
+        sim.__exit__(None, None, None)
     assert len(answered) >= PERIODS
     return bag
 
