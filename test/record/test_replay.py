@@ -27,34 +27,33 @@ PERIODS = 60
 @pytest.fixture(scope="module")
 def recorded_bag(tmp_path_factory):
     bag = tmp_path_factory.mktemp("rec") / "bag"
-    sim = SimProcess(["clock_mode=lockstep", "terrain.kind=step", "terrain.params.height_m=0.14",
-                      "seed=7"], duration_s=3.0).__enter__()
     robot = load_robot()
     answered = []
-    rclpy.init()
-    try:
-        client = ControllerClient(robot, BalanceController(robot),
-                                  on_answer=lambda reading, command: answered.append(reading.stamp_ns))
-        recorder_node = rclpy.create_node("recorder")
-        writer = make_recorder(recorder_node, load_record_config(None), bag)
-        executor = SingleThreadedExecutor()
-        executor.add_node(client)
-        executor.add_node(recorder_node)
-        deadline = time.monotonic() + 60
-        while len(answered) < PERIODS and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        # the periods answered so far are recorded; stop answering and let the last ones land
-        executor.remove_node(client)
-        end = time.monotonic() + 1.0
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-        writer.close()
-        executor.shutdown()
-        client.destroy_node()
-        recorder_node.destroy_node()
-    finally:
-        rclpy.try_shutdown()
-        sim.__exit__(None, None, None)
+    with SimProcess(["clock_mode=lockstep", "terrain.kind=step", "terrain.params.height_m=0.14",
+                     "seed=7"], duration_s=3.0):
+        rclpy.init()
+        try:
+            client = ControllerClient(robot, BalanceController(robot),
+                                      on_answer=lambda reading, command: answered.append(reading.stamp_ns))
+            recorder_node = rclpy.create_node("recorder")
+            writer = make_recorder(recorder_node, load_record_config(None), bag)
+            executor = SingleThreadedExecutor()
+            executor.add_node(client)
+            executor.add_node(recorder_node)
+            deadline = time.monotonic() + 60
+            while len(answered) < PERIODS and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+            # the periods answered so far are recorded; stop answering, let the last ones land
+            executor.remove_node(client)
+            end = time.monotonic() + 1.0
+            while time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.05)
+            writer.close()
+            executor.shutdown()
+            client.destroy_node()
+            recorder_node.destroy_node()
+        finally:
+            rclpy.try_shutdown()
     assert len(answered) >= PERIODS
     return bag
 
