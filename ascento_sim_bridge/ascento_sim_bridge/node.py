@@ -278,20 +278,26 @@ class SimNode(Node):
             else:
                 executor.spin_once(timeout_sec=0.0)
             period_start_ns = sim.time_ns
-            # Sample by sample, publishing each at once: subscribers work on a sample while the
-            # physics computes the next one.
+            # Lockstep: the whole period first, then its samples back to back (a DDS write to a
+            # reader that is awake costs a fraction of one that must wake it, measured).
+            # Realtime: each sample at its deadline, so that a command received while waiting
+            # acts from the next physics step on.
+            pending = []
             for index in range(sim.samples_per_period):
                 sim.advance_sensor_period()
                 if index == sim.samples_per_period - 1 and self._reset_requested:
                     self._reset_requested = False
                     sim.reset()
-                    episode_index = -1
                     self.get_logger().info(f"reset: episode {sim.episode}")
-                sample = sim.sample()
-                episode_index += 1
+                pending.append(sim.sample())
                 if not self.lockstep:
-                    mono_anchor_ns = self._pace(executor, sample, mono_anchor_ns)
-                self.publish_sample(sample, episode_index)
+                    mono_anchor_ns = self._pace(executor, pending[-1], mono_anchor_ns)
+                if not self.lockstep or index == sim.samples_per_period - 1:
+                    for sample in pending:
+                        episode_index = (0 if sample.stamp_ns == sim.episode_start_ns
+                                         else episode_index + 1)
+                        self.publish_sample(sample, episode_index)
+                    pending.clear()
             self.stats.periods += 1
             if period_start_ns - self._last_diagnostics_ns >= self.config.diagnostics_period_s * 1e9:
                 self._last_diagnostics_ns = period_start_ns

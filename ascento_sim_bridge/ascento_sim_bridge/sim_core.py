@@ -188,6 +188,10 @@ class SimRobot:
         return (self.step_count - self.episode_start_step) * self.physics_dt_ns * 1e-9
 
     @property
+    def episode_start_ns(self) -> int:
+        return self.episode_start_step * self.physics_dt_ns
+
+    @property
     def control_period_ns(self) -> int:
         return self.samples_per_period * self.steps_per_sample * self.physics_dt_ns
 
