@@ -206,7 +206,8 @@ def test_trained_actor_reaches_its_goal_through_the_stack(actor):
             executor.spin_once(timeout_sec=0.01)
         sim.run(executor, duration_s=6.5)
         distance = float(np.linalg.norm(final["xy"] - GOAL_WORLD))
-        assert policy.controller.safety.state.value == "RUNNING", policy.controller.safety.transitions
+        assert policy.controller.safety.state.value == "RUNNING", \
+            [f"{t.time_s:.2f} s {t.text}" for t in policy.controller.safety.transitions]
         assert distance < 0.2, f"ended {distance:.2f} m from the goal"
     finally:
         rclpy.try_shutdown()
