@@ -23,6 +23,7 @@ import numpy as np
 from ascento_core.config import ConfigError
 from ascento_core.joint_command import (
     CommandCounters,
+    CommandRejected,
     CommandWatchdog,
     JointCommand,
     MotorLaw,
@@ -103,6 +104,7 @@ class SimRobot:
         self._push_rng = np.random.default_rng(seeds[1])
         self.counters = CommandCounters()
         self.watchdog = CommandWatchdog(config.command_timeout_s, self.counters)
+        self._law: MotorLaw | None = None  # the law of the watchdog's active command
         self.step_count = 0  # never reset: sim time stays monotonic across episodes
         self.episode = 0
         self.episode_start_step = 0
@@ -231,8 +233,6 @@ class SimRobot:
 
     def submit(self, names, position, velocity, effort) -> JointCommand:
         """Parse and accept a by-name command (counted); raises CommandRejected (counted)."""
-        from ascento_core.joint_command import CommandRejected
-
         try:
             command = parse_joint_command(names, position, velocity, effort, self.robot)
         except CommandRejected as error:
@@ -266,8 +266,6 @@ class SimRobot:
             self._law = motor_law(command, self.robot)
             self._law_command = command
         return self._law
-
-    _law: MotorLaw | None = None
 
     # ---- stepping -----------------------------------------------------------------------
 

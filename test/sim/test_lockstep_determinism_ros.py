@@ -20,7 +20,8 @@ def lockstep_run(seed: int) -> np.ndarray:
     """Every answered period's reading (IMU + joints) of a closed-loop run with pushes and noise."""
     robot = load_robot()
     rows = []
-    overrides = ["clock_mode=lockstep", f"seed={seed}", "pushes.enabled=true",
+    overrides = ["clock_mode=lockstep", "lockstep_wait_timeout_s=5.0", f"seed={seed}",
+                 "pushes.enabled=true",
                  "pushes.interval_min_s=0.3", "pushes.interval_max_s=0.5",
                  "imu.gyro_noise_std_rad_s=0.02", "imu.accel_noise_std_m_s2=0.05"]
     with SimProcess(overrides) as sim:

@@ -50,7 +50,8 @@ def test_lockstep_across_two_processes_offers_the_robot_interface(ros):
     robot = load_robot()
     received = {"imu": [], "joint_states": [], "clock": [], "odom": [], "terrain": [],
                 "contacts": [], "diagnostics": []}
-    with SimProcess(["clock_mode=lockstep", "diagnostics_period_s=0.2"]) as sim:
+    with SimProcess(["clock_mode=lockstep", "diagnostics_period_s=0.2",
+                     "lockstep_wait_timeout_s=5.0"]) as sim:
         client = ControllerClient(robot, HoldController(robot), lockstep=True)
         append = lambda key: (lambda msg: received[key].append(msg))  # noqa: E731
         client.create_subscription(Imu, "imu", append("imu"), SENSOR_QOS)
@@ -118,7 +119,9 @@ def test_bad_commands_and_timeout_over_dds_lead_to_counted_damping(ros):
         while time.monotonic() < end:
             ros.spin_once(timeout_sec=0.02)
 
-    with SimProcess(["clock_mode=realtime", "diagnostics_period_s=0.1"]) as sim:
+    # A 0.3 s timeout: a loaded machine may stall this process for a few periods mid-stream.
+    with SimProcess(["clock_mode=realtime", "diagnostics_period_s=0.1",
+                     "command_timeout_s=0.3"]) as sim:
         assert spin_until(ros, lambda: publisher.get_subscription_count() > 0 and latest,
                           timeout_s=30, sim=sim), sim.log()
         send(position=[float("nan")] * 6)
