@@ -27,7 +27,6 @@ from ascento_sim_bridge.node import (  # noqa: E402
     COMMAND_QOS,
     LATCHED_QOS,
     SENSOR_QOS,
-    stamp_msg,
     stamp_ns_of,
 )
 
