@@ -98,6 +98,7 @@ class SimNode(Node):
         self._last_reject_log_s = -1e9
         self._last_diagnostics_ns = -10**18
         self._terrain_episode = -1
+        self._instabilities_logged = 0
 
         self.imu_pub = self.create_publisher(Imu, "imu", SENSOR_QOS)
         self.joint_state_pub = self.create_publisher(JointState, "joint_states", SENSOR_QOS)
@@ -197,11 +198,18 @@ class SimNode(Node):
                        "realtime_reanchors": self.stats.realtime_reanchors,
                        "clock_mode": self.config.clock_mode})
         status.update(self.stats.pacing_summary())
+        unstable = status["physics_instabilities"]
+        if unstable > self._instabilities_logged:
+            self._instabilities_logged = unstable
+            self.get_logger().error(f"physics diverged {unstable} time(s) (MuJoCo reset the "
+                                    f"state each time): this episode is not credible")
         summary = DiagnosticStatus(
             name="ascento_sim: motors", hardware_id="mujoco",
-            level=DiagnosticStatus.WARN if status["in_damping"] else DiagnosticStatus.OK,
-            message="damping (no valid command within the timeout)" if status["in_damping"]
-            else "following commands",
+            level=DiagnosticStatus.ERROR if unstable else (
+                DiagnosticStatus.WARN if status["in_damping"] else DiagnosticStatus.OK),
+            message="physics diverged" if unstable else (
+                "damping (no valid command within the timeout)" if status["in_damping"]
+                else "following commands"),
             values=[KeyValue(key=k, value=str(v)) for k, v in status.items()])
         statuses = [summary]
         sample = getattr(self, "_last_sample", None)
