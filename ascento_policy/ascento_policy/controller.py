@@ -38,6 +38,7 @@ class TickResult:
     transitions: list[Transition] = field(default_factory=list)
     teleop_phase: TeleopPhase = TeleopPhase.ACTIVE
     inference_s: float = 0.0
+    observation_s: float = 0.0
 
 
 class PolicyController:
@@ -92,6 +93,7 @@ class PolicyController:
             # The observation of an inactive policy is the one of a fresh episode (no last action).
             last_action = self.last_action if safety.policy_active else \
                 np.zeros(self.contract.action_size)
+            built = time.perf_counter()
             try:
                 observation = self.builder.build(
                     imu, joints, self.effective_teleop(teleop, phase, stop_progress),
@@ -99,6 +101,9 @@ class PolicyController:
                 tilt = tilt_rad(self.builder.last_projected_gravity)
             except ObservationError as error:
                 input_fault = str(error)
+            observation_s = time.perf_counter() - built
+        else:
+            observation_s = 0.0
         health = SensorHealth(imu.stamp_s if imu is not None else None,
                               joints.stamp_s if joints is not None else None, input_fault, tilt)
         was_active = safety.policy_active
@@ -144,4 +149,4 @@ class PolicyController:
         if self.shadow:
             command = None  # shadow mode never commands, not even damping
         return TickResult(stamp_s, state, observation, raw_action, command, shadow_command,
-                          self._new_transitions(), phase, inference_s)
+                          self._new_transitions(), phase, inference_s, observation_s)

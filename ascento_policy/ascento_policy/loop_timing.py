@@ -114,6 +114,8 @@ class LoopStats:
         self.period_error_s = RollingStats(capacity)
         self.compute_s = RollingStats(capacity)  # observation + inference + publish
         self.inference_s = RollingStats(capacity)  # the network call alone
+        self.observation_s = RollingStats(capacity)  # building the observation vector
+        self.publish_s = RollingStats(capacity)  # observation, action and command messages
         self.sensor_to_command_s = RollingStats(capacity)  # command publish - sensor stamp
         self.tick_interval_s = RollingStats(capacity)
         self.gc_s = RollingStats(capacity)  # garbage collection in the slack after a tick
@@ -196,6 +198,11 @@ class RealtimeLoop:
             self._log(f"realtime loop: {note}")
         schedule = self.schedule
         collector = SlackCollector(self._stats)
+        if schedule.ticks == 0:
+            # The first deadline counts from now: the set-up above (a full collection) must not
+            # show up as missed ticks.
+            schedule.next_deadline_ns = DeadlineSchedule.aligned(
+                time.monotonic_ns() + self.period_ns, self.period_ns)
         try:
             self._run(schedule, collector, should_stop, idle)
         finally:

@@ -297,6 +297,7 @@ class PolicyNode(Node):
                 safety.request_start(now_s, "auto_start")
             result = controller.tick(now_s, self._imu, self._joints, self._teleop,
                                      self._teleop_received_s, stamp_s=stamp_s)
+        publishing = time.perf_counter()
         if result.observation is not None:
             self._observation_msg.data = array.array("f", result.observation.tobytes())
             self.observation_pub.publish(self._observation_msg)
@@ -311,6 +312,8 @@ class PolicyNode(Node):
         done = time.perf_counter()
         stats = self.stats
         stats.compute_s.add(done - started)
+        stats.publish_s.add(done - publishing)
+        stats.observation_s.add(result.observation_s)
         if result.raw_action is not None:
             stats.inference_s.add(result.inference_s)
         stats.tick_started(started)
@@ -372,6 +375,10 @@ class PolicyNode(Node):
             "compute_ms_max": s.compute_s.max * ms,
             "bare_inference_ms_p50": s.inference_s.percentile(50) * ms,
             "bare_inference_ms_p99": s.inference_s.percentile(99) * ms,
+            "observation_ms_p50": s.observation_s.percentile(50) * ms,
+            "observation_ms_p99": s.observation_s.percentile(99) * ms,
+            "publish_ms_p50": s.publish_s.percentile(50) * ms,
+            "publish_ms_p99": s.publish_s.percentile(99) * ms,
             "sensor_to_command_ms_p50": s.sensor_to_command_s.percentile(50) * ms,
             "sensor_to_command_ms_p99": s.sensor_to_command_s.percentile(99) * ms,
             "gc_in_slack_ms_max": s.gc_s.max * ms,
