@@ -298,17 +298,19 @@ class PolicyNode(Node):
             result = controller.tick(now_s, self._imu, self._joints, self._teleop,
                                      self._teleop_received_s, stamp_s=stamp_s)
         publishing = time.perf_counter()
+        # The command first: the motors wait for it, the debug topics do not.
+        if result.command is not None:
+            self._publish_command(self.command_pub, result.command)
+            self.counters["commands_published"] += 1
+        if result.shadow_command is not None:
+            self._publish_command(self.shadow_pub, result.shadow_command)
+        commanded = time.perf_counter()
         if result.observation is not None:
             self._observation_msg.data = array.array("f", result.observation.tobytes())
             self.observation_pub.publish(self._observation_msg)
         if result.raw_action is not None:
             self._action_msg.data = array.array("f", result.raw_action.astype(np.float32).tobytes())
             self.action_pub.publish(self._action_msg)
-        if result.command is not None:
-            self._publish_command(self.command_pub, result.command)
-            self.counters["commands_published"] += 1
-        if result.shadow_command is not None:
-            self._publish_command(self.shadow_pub, result.shadow_command)
         done = time.perf_counter()
         stats = self.stats
         stats.compute_s.add(done - started)
@@ -318,10 +320,10 @@ class PolicyNode(Node):
             stats.inference_s.add(result.inference_s)
         stats.tick_started(started)
         if result.command is not None or result.shadow_command is not None:
-            if self.lockstep:
-                stats.sensor_to_command_s.add(done - started)
+            if self.lockstep:  # sim time does not pass during a tick: tick start to publish
+                stats.sensor_to_command_s.add(commanded - started)
             else:
-                stats.sensor_to_command_s.add(time.time() - result.stamp_s)
+                stats.sensor_to_command_s.add(time.time() - (done - commanded) - result.stamp_s)
         if result.transitions:
             self._publish_transitions(result.transitions)
 
