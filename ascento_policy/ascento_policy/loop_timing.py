@@ -33,11 +33,20 @@ class RollingStats:
         self.count += 1
         self.max = value if not self.max >= value else self.max
 
-    def values(self) -> np.ndarray:
-        return self._values[:min(self.count, self._values.size)]
+    def values(self, window: int | None = None) -> np.ndarray:
+        """The stored samples (any order), or only the latest ``window`` of them."""
+        stored = min(self.count, self._values.size)
+        if window is None or window >= stored:
+            return self._values[:stored]
+        start = self._next - window
+        if start >= 0:
+            return self._values[start:self._next]
+        return np.concatenate([self._values[start:], self._values[:self._next]])
 
-    def percentile(self, q: float) -> float:
-        values = self.values()
+    def percentile(self, q: float, window: int | None = None) -> float:
+        """Over every stored sample, or the latest ``window`` (a full window of 65536 costs
+        ~1 ms: too much for the 1 Hz diagnostics inside the loop's slack)."""
+        values = self.values(window)
         return float(np.percentile(values, q)) if values.size else float("nan")
 
     def mean(self) -> float:

@@ -353,12 +353,19 @@ class PolicyNode(Node):
             self.state_pub.publish(String(data=text))
 
     # -- diagnostics ----------------------------------------------------------------------------
-    def summary(self) -> dict:
-        """Every figure and counter of the loop (diagnostics, benchmark, logs)."""
+    DIAGNOSTICS_WINDOW = 500  # ticks (10 s at 50 Hz) behind the /diagnostics percentiles
+
+    def summary(self, window: int | None = None) -> dict:
+        """Every figure and counter of the loop (diagnostics, benchmark, logs); percentiles over
+        the latest ``window`` ticks, or over every stored one."""
         c = self.controller
         s = self.stats
         schedule = self.schedule
         ms = 1e3
+
+        def pct(stats, q):
+            return stats.percentile(q, window) * ms
+
         return {
             "fingerprint": self.fingerprint,
             "state": c.safety.state.value,
@@ -369,20 +376,20 @@ class PolicyNode(Node):
             "missed_ticks": schedule.missed_ticks,
             "overruns": schedule.overruns,
             "loop_rate_hz": s.loop_rate_hz(),
-            "period_error_ms_p50": s.period_error_s.percentile(50) * ms,
-            "period_error_ms_p99": s.period_error_s.percentile(99) * ms,
+            "period_error_ms_p50": pct(s.period_error_s, 50),
+            "period_error_ms_p99": pct(s.period_error_s, 99),
             "period_error_ms_max": s.period_error_s.max * ms,
-            "compute_ms_p50": s.compute_s.percentile(50) * ms,
-            "compute_ms_p99": s.compute_s.percentile(99) * ms,
+            "compute_ms_p50": pct(s.compute_s, 50),
+            "compute_ms_p99": pct(s.compute_s, 99),
             "compute_ms_max": s.compute_s.max * ms,
-            "bare_inference_ms_p50": s.inference_s.percentile(50) * ms,
-            "bare_inference_ms_p99": s.inference_s.percentile(99) * ms,
-            "observation_ms_p50": s.observation_s.percentile(50) * ms,
-            "observation_ms_p99": s.observation_s.percentile(99) * ms,
-            "publish_ms_p50": s.publish_s.percentile(50) * ms,
-            "publish_ms_p99": s.publish_s.percentile(99) * ms,
-            "sensor_to_command_ms_p50": s.sensor_to_command_s.percentile(50) * ms,
-            "sensor_to_command_ms_p99": s.sensor_to_command_s.percentile(99) * ms,
+            "bare_inference_ms_p50": pct(s.inference_s, 50),
+            "bare_inference_ms_p99": pct(s.inference_s, 99),
+            "observation_ms_p50": pct(s.observation_s, 50),
+            "observation_ms_p99": pct(s.observation_s, 99),
+            "publish_ms_p50": pct(s.publish_s, 50),
+            "publish_ms_p99": pct(s.publish_s, 99),
+            "sensor_to_command_ms_p50": pct(s.sensor_to_command_s, 50),
+            "sensor_to_command_ms_p99": pct(s.sensor_to_command_s, 99),
             "gc_in_slack_ms_max": s.gc_s.max * ms,
             **{f"fault_{k}": v for k, v in c.safety.counters.faults.items()},
             "transitions": c.safety.counters.transitions,
@@ -403,7 +410,7 @@ class PolicyNode(Node):
         self.publish_diagnostics()
 
     def publish_diagnostics(self) -> None:
-        summary = self.summary()
+        summary = self.summary(window=self.DIAGNOSTICS_WINDOW)
         status = DiagnosticStatus()
         status.name = f"{self.get_name()}: policy loop"
         status.hardware_id = self.fingerprint

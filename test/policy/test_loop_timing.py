@@ -72,3 +72,13 @@ def test_inline_loop_hands_the_slack_to_idle_work_and_stops():
     assert len(ticks) == 10 and idles
     assert all(0 < t < 0.02 for t in idles)  # the first deadline is up to 2 periods away
     assert stats.period_error_s.count == 10 and stats.gc_s.count == 10
+
+
+def test_rolling_stats_window_is_the_latest_samples_across_the_wrap():
+    r = RollingStats(capacity=10)
+    for v in range(25):
+        r.add(float(v))
+    assert sorted(r.values(4)) == [21.0, 22.0, 23.0, 24.0]  # wraps inside the ring
+    assert sorted(r.values(7)) == [18.0, 19.0, 20.0, 21.0, 22.0, 23.0, 24.0]
+    assert r.percentile(50, window=3) == 23.0
+    assert sorted(r.values()) == [float(v) for v in range(15, 25)]
