@@ -36,7 +36,6 @@ setup(
     entry_points={
         "ascento.commands": [
             "sim = ascento_sim_bridge.cli:add_sim_parser",
-            "demo = ascento_sim_bridge.cli:add_demo_parser",
         ],
         "ascento.benchmarks": ["sim = ascento_sim_bridge.cli:add_bench_parser"],
     },

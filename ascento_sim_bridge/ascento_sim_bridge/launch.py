@@ -27,17 +27,23 @@ def isolated_ros_environment() -> dict:
     return env
 
 
+def sim_node_argv(overrides: list[str] | None = None, *, duration_s: float | None = None,
+                  extra_args: list[str] | None = None) -> list[str]:
+    """The command line of the sim node process (also used by ascento_bringup)."""
+    args = [sys.executable, "-m", "ascento_sim_bridge.node"]
+    for assignment in overrides or []:
+        args += ["--set", assignment]
+    if duration_s is not None:
+        args += ["--duration", str(duration_s)]
+    return args + list(extra_args or [])
+
+
 class SimProcess:
     """``python -m ascento_sim_bridge.node`` as a child; stderr (logs, summary) to a file."""
 
     def __init__(self, overrides: list[str] | None = None, *, duration_s: float | None = None,
                  extra_args: list[str] | None = None, env: dict | None = None):
-        self.args = [sys.executable, "-m", "ascento_sim_bridge.node"]
-        for assignment in overrides or []:
-            self.args += ["--set", assignment]
-        if duration_s is not None:
-            self.args += ["--duration", str(duration_s)]
-        self.args += extra_args or []
+        self.args = sim_node_argv(overrides, duration_s=duration_s, extra_args=extra_args)
         self.env = {**os.environ, **(env or {})}
         self._log = tempfile.NamedTemporaryFile("w+", prefix="ascento_sim_", suffix=".log",
                                                 delete=False)

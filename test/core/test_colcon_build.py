@@ -16,7 +16,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 WORKSPACE = ROOT / "ros2_ws"
 PACKAGES = {"ascento_core", "ascento_models", "ascento_sim_bridge", "ascento_policy", "ascento_train",
-            "ascento_teleop", "ascento_can", "ascento_record"}
+            "ascento_teleop", "ascento_can", "ascento_record", "ascento_bringup"}
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +37,7 @@ def colcon_install(tmp_path_factory):
 def test_workspace_links_every_package():
     linked = {p.name for p in (WORKSPACE / "src").iterdir()}
     assert linked == {"ascento_core", "models", "ascento_sim_bridge", "ascento_policy", "ascento_train",
-                      "ascento_teleop", "ascento_can", "ascento_record"}
+                      "ascento_teleop", "ascento_can", "ascento_record", "ascento_bringup"}
     for link in (WORKSPACE / "src").iterdir():
         assert (link / "package.xml").is_file(), link
 
