@@ -142,7 +142,13 @@ class Supervisor:
             for child in self._children:
                 if self._stop_reason is not None:
                     break
-                self._start(child)
+                try:
+                    self._start(child)
+                except OSError as error:
+                    # The ones already running must not outlive a failed start.
+                    self.say(f"cannot start {child.spec.name}: {error}; stopping the others")
+                    self._stop_all()
+                    raise
             while self._stop_reason is None:
                 for child in self._children:
                     if child.process is None or child.reported:

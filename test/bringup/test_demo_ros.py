@@ -1,0 +1,98 @@
+"""``ascento demo`` end to end against an untrained exported actor (the mechanics, not success),
+the fallback when no actor is shipped, and ``ascento bringup sim`` stopping cleanly on SIGINT."""
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ascento_core.paths import models_dir
+from ascento_train.export import export_random_actor
+
+pytestmark = pytest.mark.timeout(120)
+
+
+@pytest.fixture(scope="module")
+def untrained_actor(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("actor") / "untrained"
+    export_random_actor(folder)
+    return folder
+
+
+def ascento(*args, env=None, timeout=90):
+    return subprocess.run([sys.executable, "-m", "ascento_core.cli", *args],
+                          capture_output=True, text=True, timeout=timeout,
+                          env={**os.environ, **(env or {})})
+
+
+def test_demo_runs_its_whole_sequence_and_prints_the_table(untrained_actor):
+    run = ascento("demo", "--actor", str(untrained_actor), "--render", "none",
+                  "--set", "demo.hold_s=1", "--set", "demo.climb_s=2",
+                  "--set", "demo.end_on_fall=false")
+    out = run.stdout + run.stderr
+    lines = out.splitlines()
+    assert any(re.match(r"\[demo\] +t s phase +x m +z m pitch deg policy state +to goal m", line)
+               for line in lines), out
+    rows = [line.split()[1:] for line in lines
+            if re.match(r"\[demo\] +\d+\.\d (hold|climb|done) ", line)]
+    times = [float(r[0]) for r in rows]
+    assert times == pytest.approx([0.5 * k for k in range(len(times))]), out
+    assert times[-1] == pytest.approx(3.0)
+    assert [r[1] for r in rows] == ["hold"] * 2 + ["climb"] * 4 + ["done"], out
+    # the policy ran: its states reach the table
+    assert {r[5] for r in rows} & {"RUNNING", "DAMPING", "STAND_UP"}, out
+    assert "stair mode on" in out
+    result = [line for line in lines if "demo result:" in line]
+    assert len(result) == 1 and "ended: sequence complete" in result[0], out
+    assert ("SUCCESS" in result[0]) == (run.returncode == 0), out
+    assert run.returncode in (0, 1), out
+    # the stack was stopped in order: policy (10) before the sim (90), both cleanly
+    assert out.index("ascento_policy summary") < out.index("ascento_sim summary"), out
+    assert re.search(r"stopped: sim 0 \(SIGINT\), policy 0 \(SIGINT\), demo [01] \(exited\)", out)
+    assert "lockstep_timeouts\": 0" in out
+
+
+def test_demo_without_a_shipped_actor_falls_back_to_the_scripted_demo(tmp_path):
+    (tmp_path / "ascento").symlink_to(models_dir() / "ascento")
+    run = ascento("demo", "--seconds", "1", "--render", "none",
+                  env={"ASCENTO_MODELS_DIR": str(tmp_path)})
+    out = run.stdout + run.stderr
+    assert "falling back to the scripted balance demo" in out, out
+    assert "scripted balance client over DDS" in out, out
+    assert ("stayed upright" in out) == (run.returncode == 0), out
+
+
+def test_demo_with_a_bad_actor_folder_says_so(tmp_path):
+    run = ascento("demo", "--actor", str(tmp_path), "--render", "none")
+    assert run.returncode == 2
+    assert "no metadata.json" in run.stdout + run.stderr
+
+
+def test_bringup_sim_stops_cleanly_on_sigint(untrained_actor):
+    process = subprocess.Popen(
+        [sys.executable, "-m", "ascento_core.cli", "bringup", "sim", "--actor",
+         str(untrained_actor), "--lockstep", "--no-teleop", "--auto-start"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines = []
+    deadline = time.monotonic() + 60
+    try:
+        while not any("[policy]" in line and "STAND_UP" in line for line in lines):
+            assert time.monotonic() < deadline, "".join(lines)
+            line = process.stdout.readline()
+            assert line or process.poll() is None, "".join(lines)
+            lines.append(line)
+        process.send_signal(signal.SIGINT)
+        out, _ = process.communicate(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    out = "".join(lines) + out
+    assert process.returncode == 0, out
+    assert "[bringup] stopping: SIGINT received" in out
+    assert "clock_mode=lockstep" in out and "--sim-time" in out
+    assert out.index("ascento_policy summary") < out.index("ascento_sim summary"), out
+    assert "sim 0 (SIGINT), policy 0 (SIGINT); exit code 0" in out
