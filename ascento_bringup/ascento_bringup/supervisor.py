@@ -126,9 +126,10 @@ class Supervisor:
         child.reader = threading.Thread(target=self._pump, args=(child,), daemon=True,
                                         name=f"output of {child.spec.name}")
         child.reader.start()
+        argv = child.spec.argv[1:] if child.spec.argv[0] == sys.executable else child.spec.argv
+        command = " ".join(argv).replace("\n", "\\n")
         self.say(f"started {child.spec.name} (pid {child.process.pid}"
-                 f"{', essential' if child.spec.essential else ''}): "
-                 f"{' '.join(child.spec.argv[1:] if child.spec.argv[0] == sys.executable else child.spec.argv)}")
+                 f"{', essential' if child.spec.essential else ''}): {command}")
 
     def run(self, *, install_signal_handlers: bool = True) -> SupervisorResult:
         previous = {}
@@ -195,9 +196,15 @@ class Supervisor:
         if first_exit is not None:
             code = outcomes[first_exit].returncode
             return code if code else 1  # an essential child that quits stops the robot: not a success
-        # Stopped on request: clean when every child ended through the polite signal.
-        return 0 if all(o.stopped_by in ("exited", "SIGINT", "not started")
-                        for o in outcomes.values()) else 1
+        # Stopped on request: clean when every child ended well, on its own or on the polite
+        # signal (a non-essential child that failed earlier makes the run not clean).
+        def clean(o: ChildOutcome) -> bool:
+            if o.stopped_by == "not started":
+                return True
+            if o.stopped_by == "SIGINT":
+                return o.returncode in (0, -signal.SIGINT, 128 + signal.SIGINT)
+            return o.stopped_by == "exited" and o.returncode == 0
+        return 0 if all(clean(o) for o in outcomes.values()) else 1
 
     def _stop_all(self) -> None:
         ranks = sorted({c.spec.stop_rank for c in self._children})

@@ -130,7 +130,8 @@ def _start_supervisor(tmp_path):
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines = []
     deadline = time.monotonic() + 20.0
-    while sum("line two" in line for line in lines) < 2:
+    while not all(any(line.startswith(f"[{name}] {name} line two") for line in lines)
+                  for name in ("motors", "policy")):
         assert time.monotonic() < deadline, "children did not start:\n" + "".join(lines)
         lines.append(process.stdout.readline())
     return process, log, lines
@@ -168,3 +169,18 @@ def test_children_die_with_a_killed_supervisor(tmp_path):
                  and Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"]
         time.sleep(0.05)
     assert not alive, f"orphaned children {alive}"
+
+
+def test_a_requested_stop_is_clean_only_if_every_child_ended_well(tmp_path):
+    import threading
+
+    log = tmp_path / "stops.txt"
+    for teleop_code, expected in ((0, 0), (2, 1)):
+        supervisor = Supervisor([polite("sim", log), exits("teleop", teleop_code, after_s=0.0,
+                                                           essential=False)],
+                                settings=FAST, sink=io.StringIO())
+        threading.Timer(1.5, supervisor.request_stop, ["operator asked"]).start()
+        result = supervisor.run(install_signal_handlers=False)
+        assert result.reason == "operator asked" and result.first_exit is None
+        assert result.outcomes["sim"].stopped_by == "SIGINT"
+        assert result.returncode == expected
