@@ -67,7 +67,7 @@ class GoalScript:
                 ) -> TeleopCommand:
         phase = self.phase_at(t_s)
         if phase == HOLD:
-            return TeleopCommand(HOLD, (0.0, 0.0), self.height_m, 0.0, False)
+            return self.hold_command()
         yaw = float(yaw_from_quat(np.asarray(orientation_wxyz, dtype=np.float64)))
         # Unclipped: goal_pose carries the true relative goal; the policy clips it (counted).
         relative = goal_direction(self.goal_world_xy, np.asarray(position_m[:2]), np.array(yaw),
@@ -77,6 +77,10 @@ class GoalScript:
         # without a heartbeat while the stack shuts down.
         return TeleopCommand(phase, (float(relative[0]), float(relative[1])), self.height_m,
                              error, True)
+
+    def hold_command(self) -> TeleopCommand:
+        """Hold position: goal at the robot, heading error 0 (also sent before any ground truth)."""
+        return TeleopCommand(HOLD, (0.0, 0.0), self.height_m, 0.0, self.config.hold_stair_mode)
 
     def distance_to_goal_m(self, position_m: np.ndarray) -> float:
         return float(np.linalg.norm(np.asarray(position_m[:2]) - self.goal_world_xy))

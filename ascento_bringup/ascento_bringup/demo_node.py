@@ -33,15 +33,18 @@ from ascento_bringup.demo_core import (TABLE_HEADER, DemoMonitorCore, GoalScript
                                        GroundTruthSample, TeleopCommand, format_row,
                                        format_verdict)
 from ascento_bringup.settings import DemoConfig, load_bringup_config, parse_overrides
+from ascento_bringup.stack import DEMO_READY_TEXT
 
 
 def _stamp_s(stamp) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-def _sample_from(msg: Odometry, t0_s: float) -> GroundTruthSample:
+def _sample_from(msg: Odometry) -> GroundTruthSample:
+    """Sequence time = sim time: the lockstep sim starts at 0 with its first period, so the
+    script runs the same whenever this process joined."""
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
-    return GroundTruthSample(_stamp_s(msg.header.stamp) - t0_s, np.array([p.x, p.y, p.z]),
+    return GroundTruthSample(_stamp_s(msg.header.stamp), np.array([p.x, p.y, p.z]),
                              np.array([q.w, q.x, q.y, q.z]))
 
 
@@ -56,16 +59,14 @@ class ScriptedTeleopNode(Node):
         self.goal_pub = self.create_publisher(PoseStamped, "goal_pose", COMMAND_QOS)
         self.stair_pub = self.create_publisher(Bool, "stair_mode", LATCHED_QOS)
         self.create_subscription(Odometry, "sim_ground_truth/odom", self.on_odom, SENSOR_QOS)
-        self.t0_s: float | None = None
         self.next_heartbeat_s = 0.0
         self.stair_mode: bool | None = None
         self.heartbeats = 0
+        self.heartbeats_from_odom = 0
         self.phase = None
 
     def on_odom(self, msg: Odometry) -> None:
-        if self.t0_s is None:
-            self.t0_s = _stamp_s(msg.header.stamp)
-        sample = _sample_from(msg, self.t0_s)
+        sample = _sample_from(msg)
         if sample.t_s + 1e-9 < self.next_heartbeat_s:
             return
         while self.next_heartbeat_s <= sample.t_s + 1e-9:
@@ -77,6 +78,7 @@ class ScriptedTeleopNode(Node):
                                    f"relative, stair mode {'on' if command.stair_mode else 'off'}")
             self.phase = command.phase
         self.publish(command, msg.header.stamp)
+        self.heartbeats_from_odom += 1
 
     def publish(self, command: TeleopCommand, stamp) -> None:
         if command.stair_mode != self.stair_mode:
@@ -98,7 +100,7 @@ class DemoMonitorNode(Node):
         super().__init__("ascento_demo_monitor",
                          parameter_overrides=[Parameter("use_sim_time", value=True)])
         self.core = core
-        self.t0_s: float | None = None
+        self.first_sample_s: float | None = None
         self.create_subscription(Odometry, "sim_ground_truth/odom", self.on_odom, SENSOR_QOS)
         self.create_subscription(String, "policy/state", self.on_state, LATCHED_QOS)
 
@@ -107,10 +109,14 @@ class DemoMonitorNode(Node):
         print(f"policy state: {msg.data}", flush=True)
 
     def on_odom(self, msg: Odometry) -> None:
-        if self.t0_s is None:
-            self.t0_s = _stamp_s(msg.header.stamp)
+        sample = _sample_from(msg)
+        if self.first_sample_s is None:
+            self.first_sample_s = sample.t_s
+            if sample.t_s > self.core.config.table_period_s:
+                print(f"monitor joined late: first ground truth at t={sample.t_s:.2f} s",
+                      flush=True)
             print(TABLE_HEADER, flush=True)
-        row = self.core.observe(_sample_from(msg, self.t0_s))
+        row = self.core.observe(sample)
         if row is not None:
             print(format_row(row), flush=True)
 
@@ -146,11 +152,27 @@ def main(argv: list[str] | None = None) -> int:
     start = time.monotonic()
     interrupted = False
     try:
+        # Ready (the supervisor starts the sim on it) once the policy's endpoints are
+        # discovered; until the first ground truth the heartbeat runs on wall time with "hold".
+        ready = False
+        next_wall_heartbeat = start
+        while core.finished_because is None and teleop.heartbeats_from_odom == 0:
+            now = time.monotonic()
+            if not ready and teleop.goal_pub.get_subscription_count() > 0 \
+                    and teleop.count_publishers("policy/state") > 0:
+                ready = True
+                print(f"{DEMO_READY_TEXT}: the policy's goal_pose and policy/state are matched",
+                      flush=True)
+            if now >= next_wall_heartbeat:
+                teleop.publish(script.hold_command(), teleop.get_clock().now().to_msg())
+                next_wall_heartbeat += teleop.period_s
+            if now - start > config.start_wait_s:
+                core.give_up(f"no {'ground truth' if ready else 'policy node'} within "
+                             f"start_wait_s={config.start_wait_s} s")
+            executor.spin_once(timeout_sec=0.01)
         while core.finished_because is None:
             elapsed = time.monotonic() - start
-            if monitor.t0_s is None and elapsed > config.start_wait_s:
-                core.give_up(f"no ground truth within start_wait_s={config.start_wait_s} s")
-            elif elapsed > config.wall_timeout_s:
+            if elapsed > config.wall_timeout_s:
                 core.give_up(f"wall_timeout_s={config.wall_timeout_s} s passed")
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -52,6 +52,8 @@ class DemoConfig:
         "period (a 2 s soft start without balance tips a wheeled biped over)", check=positive)
     hold_s: float = field(2.0, "sim seconds of 'hold position' (goal 0, 0; stair mode off) at "
                           "the start", check=in_range(0.0, 60.0))
+    hold_stair_mode: bool = field(False, "stair_mode during the hold (the robot stands on flat "
+                                  "ground in front of the step; it is switched on with the goal)")
     climb_s: float = field(10.0, "sim seconds allowed for reaching the goal on top (stair mode on)",
                            check=in_range(0.5, 120.0))
     heartbeat_rate_hz: float = field(20.0, "goal_pose heartbeat rate (sim time)",

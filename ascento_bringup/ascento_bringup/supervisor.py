@@ -43,6 +43,9 @@ class ChildSpec:
     stop_rank: int = 50             # stop order: lower first (policy 10 ... motor side 90)
     env: dict[str, str] = field(default_factory=dict)   # added to the supervisor's environment
     result_source: bool = False     # its exit code is the stack's exit code (e.g. the demo monitor)
+    ready_text: str | None = None   # it is ready once it prints a line containing this
+    start_after: str | None = None  # start only once the named (earlier) child is ready
+    start_timeout_s: float = 60.0   # ... within this long, else the stack stops
 
 
 @dataclass
@@ -75,6 +78,7 @@ class _Child:
         self.reader: threading.Thread | None = None
         self.stopped_by = "exited"
         self.reported = False
+        self.ready = threading.Event()
 
 
 class Supervisor:
@@ -88,6 +92,13 @@ class Supervisor:
             raise ValueError(f"child names must be unique, got {names}")
         if sum(s.result_source for s in specs) > 1:
             raise ValueError("at most one child can be the result source")
+        for index, spec in enumerate(specs):
+            if spec.start_after is None:
+                continue
+            earlier = {s.name: s for s in specs[:index]}
+            if spec.start_after not in earlier or earlier[spec.start_after].ready_text is None:
+                raise ValueError(f"{spec.name}: start_after={spec.start_after!r} must name an "
+                                 "earlier child with a ready_text")
         self.settings = settings or SupervisorSettings()
         self.sink = sink if sink is not None else sys.stdout
         self.name = name
@@ -107,8 +118,11 @@ class Supervisor:
 
     def _pump(self, child: _Child) -> None:
         prefix = f"[{child.spec.name}] "
+        ready_text = child.spec.ready_text
         for line in child.process.stdout:
             self._write(prefix + line.rstrip("\n") + "\n")
+            if ready_text is not None and ready_text in line:
+                child.ready.set()
 
     # ---- control --------------------------------------------------------------------------
 
@@ -141,6 +155,8 @@ class Supervisor:
         first_exit = None
         try:
             for child in self._children:
+                if child.spec.start_after is not None:
+                    self._wait_ready(child)
                 if self._stop_reason is not None:
                     break
                 try:
@@ -184,6 +200,24 @@ class Supervisor:
             f"{o.name} {o.returncode} ({o.stopped_by})" for o in outcomes.values())
             + f"; exit code {result.returncode}")
         return result
+
+    def _wait_ready(self, child: _Child) -> None:
+        """Wait until the child that ``child`` starts after is ready; stop on its exit, on a
+        stop request or on the timeout."""
+        other = next(c for c in self._children if c.spec.name == child.spec.start_after)
+        deadline = time.monotonic() + child.spec.start_timeout_s
+        while not other.ready.wait(self.settings.poll_period_s):
+            if self._stop_reason is not None:
+                return
+            if other.process.poll() is not None:
+                code = other.process.returncode
+                self.request_stop(f"{other.spec.name} exited ({code}) before it was ready")
+                return
+            if time.monotonic() > deadline:
+                self.request_stop(f"{other.spec.name} not ready ('{other.spec.ready_text}') "
+                                  f"within {child.spec.start_timeout_s} s: {child.spec.name} "
+                                  "not started")
+                return
 
     def _returncode(self, first_exit: str | None, outcomes: dict[str, ChildOutcome]) -> int:
         source = next((c.spec.name for c in self._children if c.spec.result_source), None)

@@ -17,6 +17,7 @@ bringup:
     height_command_m: null      # null = the robot model's default base height
     policy_stand_up_time_s: 0.02  # spawned upright in the default pose: balance from period 1
     hold_s: 2.0                 # hold position first
+    hold_stair_mode: false      # stair mode goes on with the goal on top
     climb_s: 10.0               # then the goal on top, stair mode on
     heartbeat_rate_hz: 20.0
     reach_radius_m: 0.2

@@ -52,7 +52,7 @@ def test_demo_runs_its_whole_sequence_and_prints_the_table(untrained_actor):
     assert run.returncode in (0, 1), out
     # the stack was stopped in order: policy (10) before the sim (90), both cleanly
     assert out.index("ascento_policy summary") < out.index("ascento_sim summary"), out
-    assert re.search(r"stopped: sim 0 \(SIGINT\), policy 0 \(SIGINT\), demo [01] \(exited\)", out)
+    assert re.search(r"stopped: demo [01] \(exited\), policy 0 \(SIGINT\), sim 0 \(SIGINT\)", out)
     assert "lockstep_timeouts\": 0" in out
 
 

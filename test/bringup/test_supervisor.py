@@ -184,3 +184,28 @@ def test_a_requested_stop_is_clean_only_if_every_child_ended_well(tmp_path):
         assert result.reason == "operator asked" and result.first_exit is None
         assert result.outcomes["sim"].stopped_by == "SIGINT"
         assert result.returncode == expected
+
+
+def test_start_after_waits_for_the_ready_line_and_gives_up_when_it_never_comes(tmp_path):
+    log = tmp_path / "stops.txt"
+    slow = ChildSpec("operator", [sys.executable, "-c",
+                                  "import time\ntime.sleep(0.8)\nprint('operator ready', flush=True)\n"
+                                  "time.sleep(60)"], ready_text="operator ready")
+    sink = io.StringIO()
+    specs = [slow, polite("sim", log, start_after="operator"),
+             exits("demo", 0, after_s=0.5, result_source=True)]
+    Supervisor(specs, settings=FAST, sink=sink).run(install_signal_handlers=False)
+    out = sink.getvalue()
+    assert out.index("[operator] operator ready") < out.index("[bringup] started sim")
+
+    quitter = ChildSpec("operator", [sys.executable, "-c", "import sys; sys.exit(4)"],
+                        ready_text="operator ready")
+    sink = io.StringIO()
+    result = Supervisor([quitter, polite("sim", log, start_after="operator")], settings=FAST,
+                        sink=sink).run(install_signal_handlers=False)
+    assert result.reason == "operator exited (4) before it was ready"
+    assert result.outcomes["sim"].stopped_by == "not started"
+    assert result.returncode == 1
+
+    with pytest.raises(ValueError, match="start_after"):
+        Supervisor([polite("sim", log, start_after="operator"), slow])
