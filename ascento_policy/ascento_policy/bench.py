@@ -192,9 +192,10 @@ def add_parser(subparsers) -> None:
                         help="measured time after a 3 s warm-up (600 for the 10-minute target)")
     parser.add_argument("--format", choices=("onnx", "torchscript"), default="onnx",
                         help="format of the default untrained actor")
-    parser.add_argument("--priority", type=int, default=0,
-                        help="SCHED_FIFO priority of the policy loop thread (0 = default "
-                        "scheduler; the robot computer runs it with a priority)")
+    parser.add_argument("--priority", type=int, default=50,
+                        help="SCHED_FIFO priority of the policy process (default 50, as the "
+                        "robot computer runs it; 0 = default scheduler, where other processes "
+                        "on a shared core preempt ticks)")
     parser.add_argument("--model", default=None,
                         help="actor to run (default: an untrained MLP of the training shape)")
     parser.set_defaults(func=_main)

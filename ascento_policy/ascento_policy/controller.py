@@ -80,6 +80,20 @@ class PolicyController:
         return TeleopCommand(goal_xy_m=np.zeros(2), heading_error_rad=0.0,
                              height_command_m=height, stair_mode=teleop.stair_mode)
 
+    def rehearse(self, imu: ImuSample | None, joints: JointSample | None,
+                 teleop: TeleopCommand) -> None:
+        """The observation and inference of a tick on these samples, with no effect on any
+        state or counter: run shortly before a deadline, the tick itself then finds its code and
+        the network's weights in the CPU caches (a shared core evicts them during the sleep)."""
+        if imu is None or joints is None:
+            return
+        observation = self.builder.rehearse(imu, joints, teleop, self.last_action, self.period_s)
+        if observation is not None:
+            try:
+                self.network(observation)
+            except Exception:  # noqa: BLE001 - the tick itself reports inference errors
+                pass
+
     def tick(self, now_s: float, imu: ImuSample | None, joints: JointSample | None,
              teleop: TeleopCommand, teleop_received_s: float | None,
              stamp_s: float | None = None) -> TickResult:

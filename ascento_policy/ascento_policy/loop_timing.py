@@ -180,7 +180,7 @@ class RealtimeLoop:
     """
 
     def __init__(self, period_s: float, tick, stats: LoopStats, priority: int = 0, log=print,
-                 guard_s: float = 0.001):
+                 guard_s: float = 0.001, prepare=None, prepare_lead_s: float = 0.0):
         self.period_ns = int(round(period_s * 1e9))
         self.schedule = DeadlineSchedule(
             self.period_ns, DeadlineSchedule.aligned(time.monotonic_ns() + self.period_ns,
@@ -190,6 +190,9 @@ class RealtimeLoop:
         self._priority = priority
         self._log = log
         self._guard_ns = int(guard_s * 1e9)
+        # ``prepare()`` runs ``prepare_lead_s`` before each deadline (cache warm-up of the tick).
+        self._prepare = prepare if prepare_lead_s > 0 else None
+        self._prepare_lead_ns = int(prepare_lead_s * 1e9)
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -225,6 +228,9 @@ class RealtimeLoop:
                     if remaining_ns <= 0:
                         break
                     idle(remaining_ns / 1e9)
+            if self._prepare is not None:
+                sleep_until_monotonic_ns(schedule.next_deadline_ns - self._prepare_lead_ns)
+                self._prepare()
             sleep_until_monotonic_ns(schedule.next_deadline_ns)
             woke_ns = time.monotonic_ns()
             deadline_ns, missed = schedule.wake(woke_ns)

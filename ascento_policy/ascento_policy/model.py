@@ -86,6 +86,9 @@ class OnnxActor(ActorNetwork):
         options.intra_op_num_threads = 1
         options.inter_op_num_threads = 1
         options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+        # No pool thread may spin after a call: the loop shares two cores with the sim.
+        options.add_session_config_entry("session.intra_op.allow_spinning", "0")
+        options.add_session_config_entry("session.inter_op.allow_spinning", "0")
         try:
             self._session = ort.InferenceSession(str(path), sess_options=options,
                                                  providers=["CPUExecutionProvider"])
@@ -99,8 +102,20 @@ class OnnxActor(ActorNetwork):
         self._output_names = [outputs[0].name]
         last = lambda shape: shape[-1] if shape and isinstance(shape[-1], int) else None  # noqa
         self.input_size, self.output_size = last(inputs[0].shape), last(outputs[0].shape)
+        # A bound input buffer: a call copies the observation in and skips run()'s per-call
+        # feed validation (the fixed-size float32 vector is checked here, once).
+        self._binding = self._input = None
+        if self.input_size is not None and inputs[0].type == "tensor(float)":
+            self._input = np.zeros((1, self.input_size), dtype=np.float32)
+            self._binding = self._session.io_binding()
+            self._binding.bind_cpu_input(self._input_name, self._input)
+            self._binding.bind_output(self._output_names[0], "cpu")
 
     def __call__(self, observation: np.ndarray) -> np.ndarray:
+        if self._binding is not None and observation.size == self.input_size:
+            self._input[0] = observation
+            self._session.run_with_iobinding(self._binding)
+            return self._binding.copy_outputs_to_cpu()[0].reshape(-1)
         (out,) = self._session.run(self._output_names, {self._input_name: observation.reshape(1, -1)})
         return np.asarray(out).reshape(-1)
 

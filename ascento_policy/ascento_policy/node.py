@@ -21,12 +21,12 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool, Float32MultiArray, MultiArrayDimension, String
 from std_srvs.srv import Trigger
 
-from ascento_core.joint_command import JointCommand, to_message_fields
 from ascento_policy.controller import CommandOut, PolicyController
 from ascento_policy.loop_timing import DeadlineSchedule, LoopStats, RealtimeLoop
 from ascento_policy.model import joint_state_problems
@@ -119,12 +119,16 @@ class PolicyNode(Node):
             label=self.fingerprint, size=self.contract.action_size, stride=self.contract.action_size)]
         self._command_msg = JointState()
         self._command_msg.name = list(self.robot.joint_names)
+        self._empty_doubles = array.array("d")
+        self._zero_velocities = array.array("d", bytes(8 * self.robot.num_joints))
 
     def make_realtime_loop(self) -> RealtimeLoop:
         self._loop = RealtimeLoop(self.period_s, self._realtime_tick, self.stats,
                                   priority=self.settings.realtime_thread_priority,
                                   log=self.get_logger().warning,
-                                  guard_s=self.settings.realtime_guard_s)
+                                  guard_s=self.settings.realtime_guard_s,
+                                  prepare=self.prewarm,
+                                  prepare_lead_s=self.settings.realtime_prewarm_lead_s)
         return self._loop
 
     def run_realtime(self, executor, should_stop=None) -> None:
@@ -283,6 +287,13 @@ class PolicyNode(Node):
         self._tick(self._sim_now_s, time.perf_counter(), stamp_s=self._sim_now_s)
         self._maybe_publish_diagnostics(self._sim_now_s)
 
+    def prewarm(self) -> None:
+        """Rehearse the next tick (observation, inference, command serialization) without
+        publishing or changing any state; the realtime loop calls it just before a deadline."""
+        with self._lock:
+            self.controller.rehearse(self._imu, self._joints, self._teleop)
+        serialize_message(self._command_msg)
+
     def _realtime_tick(self, deadline_ns: int, woke_ns: int) -> None:
         self._tick(self._now_s(), time.perf_counter())
         self._maybe_publish_diagnostics(time.monotonic())
@@ -305,10 +316,12 @@ class PolicyNode(Node):
         if result.shadow_command is not None:
             self._publish_command(self.shadow_pub, result.shadow_command)
         commanded = time.perf_counter()
-        if result.observation is not None:
+        # The debug topics only while someone listens (a late subscriber of a volatile topic
+        # sees the same stream either way): unread, their two publishes were a third of a tick.
+        if result.observation is not None and self.observation_pub.get_subscription_count():
             self._observation_msg.data = array.array("f", result.observation.tobytes())
             self.observation_pub.publish(self._observation_msg)
-        if result.raw_action is not None:
+        if result.raw_action is not None and self.action_pub.get_subscription_count():
             self._action_msg.data = array.array("f", result.raw_action.astype(np.float32).tobytes())
             self.action_pub.publish(self._action_msg)
         done = time.perf_counter()
@@ -331,16 +344,15 @@ class PolicyNode(Node):
         msg = self._command_msg
         stamp_ns = int(round(command.stamp_s * 1e9))
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        # The fields of ascento_core.joint_command.to_message_fields (empty position = damping,
+        # empty effort = no feed-forward), filled from the arrays' bytes: no per-tick lists.
         if command.damping:
-            shared = JointCommand.damping(self.robot)
+            msg.position, msg.velocity = self._empty_doubles, self._zero_velocities
         else:
-            shared = JointCommand(command.position_rad[self._robot_order],
-                                  command.velocity_rad_s[self._robot_order],
-                                  np.zeros(self.robot.num_joints))
-        fields = to_message_fields(shared, self.robot)
-        msg.position = array.array("d", fields["position"])
-        msg.velocity = array.array("d", fields["velocity"])
-        msg.effort = array.array("d")  # empty = no feed-forward
+            order = self._robot_order
+            msg.position = array.array("d", command.position_rad[order].astype(np.float64).tobytes())
+            msg.velocity = array.array("d", command.velocity_rad_s[order].astype(np.float64).tobytes())
+        msg.effort = self._empty_doubles
         publisher.publish(msg)
 
     def _publish_transitions(self, transitions) -> None:

@@ -14,6 +14,7 @@ scales; this module only reconstructs the physical inputs the robot can measure:
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -187,7 +188,11 @@ class ObservationBuilder:
                           ("last_action", last_action))
         # One check on the fast path (a sum is finite iff every term is, barring overflow, which
         # only sends a finite tick to the slow path that then finds nothing).
-        if not np.isfinite(sum(float(np.sum(v)) for _, v in inputs_checked if v is not None)):
+        total = 0.0
+        for _, value in inputs_checked:
+            if value is not None:
+                total += float(np.add.reduce(value, axis=None))  # np.sum's wrapper costs more
+        if not math.isfinite(total):
             for what, value in inputs_checked:
                 if value is not None and not np.all(np.isfinite(value)):
                     raise ObservationError(f"{what} is not finite: {np.asarray(value).tolist()}")
@@ -220,6 +225,19 @@ class ObservationBuilder:
                                             np.array(joints.velocity_rad_s, float))
         return observation[0]
 
+    def rehearse(self, imu: ImuSample, joints: JointSample, teleop: TeleopCommand,
+                 last_action: np.ndarray, period_s: float) -> np.ndarray | None:
+        """``build`` without a trace (previous sample, counters and gravity are restored): run
+        just before a deadline, it brings the tick's code and data back into the CPU caches."""
+        saved = (self._previous_joints, dict(vars(self.counters)), self.last_projected_gravity)
+        try:
+            return self.build(imu, joints, teleop, last_action, period_s)
+        except ObservationError:
+            return None
+        finally:
+            self._previous_joints, counters, self.last_projected_gravity = saved
+            vars(self.counters).update(counters)
+
     def reset(self) -> None:
         """Forget the previous joint sample (after a gap, a difference would be meaningless)."""
         self._previous_joints = None
@@ -227,8 +245,9 @@ class ObservationBuilder:
 
 def tilt_rad(projected_gravity: np.ndarray) -> float:
     """Angle between the base z axis and up, from the projected gravity (0 when upright)."""
-    g = np.asarray(projected_gravity, dtype=np.float64)
-    return float(np.arccos(np.clip(-g[2] / max(np.linalg.norm(g), 1e-12), -1.0, 1.0)))
+    x, y, z = (float(v) for v in projected_gravity)  # plain floats: once per tick, 3 values
+    cosine = -z / max(math.sqrt(x * x + y * y + z * z), 1e-12)
+    return math.acos(min(1.0, max(-1.0, cosine)))
 
 
 def heading_error_from_quat(quat_wxyz) -> float:

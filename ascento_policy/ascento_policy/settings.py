@@ -92,6 +92,10 @@ class PolicySettings:
         0.002, "realtime loop: callbacks stop this long before each deadline so that none is "
         "running when a tick is due (messages arriving then wait for the tick to finish)",
         check=non_negative)
+    realtime_prewarm_lead_s: float = field(
+        0.001, "realtime loop: this long before each deadline, rehearse the tick (observation and "
+        "inference on the latest samples, no state change, nothing published) so that the tick "
+        "finds its code and weights in the CPU caches; 0 = off", check=non_negative)
     imu: ImuSettings = field(ImuSettings(), "IMU mounting and fallback")
     safety: SafetySettings = field(SafetySettings(), "safety state machine thresholds")
 

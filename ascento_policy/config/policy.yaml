@@ -10,6 +10,7 @@ policy:
   diagnostics_period_s: 1.0
   realtime_thread_priority: 0       # SCHED_FIFO priority of the process, 0 = default scheduler
   realtime_guard_s: 0.002           # no callbacks this long before each deadline
+  realtime_prewarm_lead_s: 0.001    # rehearse the tick this long before each deadline (0 = off)
   imu:
     mounting_rotation_wxyz: [1.0, 0.0, 0.0, 0.0]   # imu_link in base_link
     orientation_fallback: accelerometer            # accelerometer | refuse

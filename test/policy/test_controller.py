@@ -151,3 +151,29 @@ def test_teleop_loss_lowers_the_height_command_then_damps(torchscript_actor):
     end = tick(c, round(teleop_last + 0.42, 10), teleop_s=teleop_last)
     assert end.state == State.DAMPING and end.command.damping
     assert end.transitions[-1].reason.startswith("teleop lost for")
+
+
+def test_rehearsal_before_a_tick_changes_nothing_the_tick_does(torchscript_actor):
+    """The realtime loop's cache warm-up: rehearsing every tick (also with a goal beyond the
+    clip, which counts) must give the same commands, observations and counters as not."""
+    plain, rehearsed = controller(torchscript_actor), controller(torchscript_actor)
+    far_goal = TeleopCommand(goal_xy_m=np.array([5.0, 0.0]), height_command_m=0.42)
+    t, seen = 0.0, set()
+    while t <= 1.5:
+        position = MEASURED + 0.05 * np.sin(t * 7.0)
+        imu, joints = samples(t, position=position, gyro=(0.1, -0.2, 0.05))
+        rehearsed.rehearse(imu, joints, far_goal)
+        a, b = (c.tick(t, imu, joints, far_goal, t) for c in (plain, rehearsed))
+        if t == 0.0:
+            assert all(c.safety.request_start(t)[0] for c in (plain, rehearsed))
+        assert a.state == b.state
+        seen.add(a.state)
+        for x, y in ((a.observation, b.observation), (a.raw_action, b.raw_action)):
+            assert (x is None) == (y is None) and (x is None or np.array_equal(x, y))
+        assert (a.command is None) == (b.command is None)
+        if a.command is not None and not a.command.damping:
+            assert np.array_equal(a.command.position_rad, b.command.position_rad)
+        t = round(t + 0.02, 10)
+    assert State.RUNNING in seen, plain.safety.transitions
+    assert vars(plain.builder.counters) == vars(rehearsed.builder.counters)
+    assert plain.builder.counters.goal_direction_clipped > 0

@@ -82,3 +82,18 @@ def test_rolling_stats_window_is_the_latest_samples_across_the_wrap():
     assert sorted(r.values(7)) == [18.0, 19.0, 20.0, 21.0, 22.0, 23.0, 24.0]
     assert r.percentile(50, window=3) == 23.0
     assert sorted(r.values()) == [float(v) for v in range(15, 25)]
+
+
+def test_prepare_runs_before_each_deadline_of_the_inline_loop():
+    stats = LoopStats()
+    events = []
+    loop = RealtimeLoop(0.01, lambda deadline, woke: events.append(("tick", deadline)), stats,
+                        guard_s=0.002, prepare=lambda: events.append(("prepare", time.monotonic_ns())),
+                        prepare_lead_s=0.001)
+    loop.run(should_stop=lambda: sum(e[0] == "tick" for e in events) >= 5,
+             idle=lambda timeout_s: time.sleep(timeout_s))
+    kinds = [e[0] for e in events]
+    assert kinds == ["prepare", "tick"] * 5
+    # Each rehearsal starts at the earliest 1 ms before the deadline of the tick after it.
+    for (_, prepared_ns), (_, deadline_ns) in zip(events[::2], events[1::2]):
+        assert deadline_ns - MS <= prepared_ns
