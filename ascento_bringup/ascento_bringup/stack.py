@@ -8,7 +8,7 @@ the motor side last, so that the motors are in damping (command timeout) before 
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ascento_bringup.supervisor import ChildSpec
@@ -17,7 +17,6 @@ RANK_POLICY = 10
 RANK_OPERATOR = 20
 RANK_RECORDER = 30
 RANK_MOTOR_SIDE = 90
-DEMO_READY_TEXT = "demo operator ready"
 
 
 def _module(name: str) -> list[str]:
@@ -118,15 +117,12 @@ def demo_stack(*, demo, model_path: Path, bringup_config: str | None, bringup_ov
         operator += ["--config", bringup_config]
     for assignment in bringup_overrides:
         operator += ["--set", assignment]
-    # Start order: operator, policy, then the sim once the operator has discovered the policy.
-    # The lockstep sim steps as soon as its controller (the policy) is matched and then runs
-    # several times faster than wall time: every endpoint between operator and policy must be
-    # matched by then, or the policy would start without goals (its teleop-loss path).
+    # No --auto-start: the operator resets the sim and calls policy/start once it has
+    # discovered everything (demo_node.StartUp), so that no DDS delay eats into the sequence.
     return [
-        ChildSpec("demo", operator, essential=True, stop_rank=RANK_OPERATOR, env=env,
-                  result_source=True, ready_text=DEMO_READY_TEXT),
-        policy_child(PolicyOptions(model_path, sim_time=True, auto_start=True, overrides=[
+        sim_child(demo_sim_overrides(demo, seed=demo.seed), env, sim_extra_args),
+        policy_child(PolicyOptions(model_path, sim_time=True, overrides=[
             f"safety.stand_up_time_s={demo.policy_stand_up_time_s}", *policy_overrides]), env),
-        replace(sim_child(demo_sim_overrides(demo, seed=demo.seed), env, sim_extra_args),
-                start_after="demo", start_timeout_s=demo.start_wait_s),
+        ChildSpec("demo", operator, essential=True, stop_rank=RANK_OPERATOR, env=env,
+                  result_source=True),
     ]

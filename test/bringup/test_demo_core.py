@@ -157,12 +157,12 @@ def test_process_lists_start_motor_side_first_stop_policy_first_one_environment(
     demo = demo_config()
     children = demo_stack(demo=demo, model_path=tmp_path / "actor.onnx", bringup_config=None,
                           bringup_overrides=["demo.hold_s=1"], policy_overrides=[], env=env)
-    assert [c.name for c in children] == ["demo", "policy", "sim"]
-    assert children[2].start_after == "demo" and children[0].ready_text
-    sim_args = " ".join(children[2].argv)
+    assert [c.name for c in children] == ["sim", "policy", "demo"]
+    sim_args = " ".join(children[0].argv)
     for expected in ("clock_mode=lockstep", "terrain.kind=step", "terrain.params.height_m=0.14",
                      "spawn.x_m=-0.6"):
         assert expected in sim_args
-    assert {"--sim-time", "--auto-start"} <= set(children[1].argv)
+    # the operator starts the policy (policy/start) once it has discovered everything
+    assert "--sim-time" in children[1].argv and "--auto-start" not in children[1].argv
     assert f"safety.stand_up_time_s={demo.policy_stand_up_time_s}" in children[1].argv
-    assert children[0].result_source and children[0].argv[-2:] == ["--set", "demo.hold_s=1"]
+    assert children[2].result_source and children[2].argv[-2:] == ["--set", "demo.hold_s=1"]
