@@ -32,7 +32,8 @@ def _optional_height(value):
 
 @dataclass
 class DemoConfig:
-    seed: int = field(0, "sim seed (the lockstep run is deterministic in it)")
+    seed: int = field(0, "sim seed (terrain, noise; the sequence itself starts a period or two "
+                      "apart between runs, at the policy's RUNNING)")
     step_height_m: float = field(0.14, "riser height of the single step (terrain.kind=step)",
                                  check=in_range(0.05, 0.30))
     step_x_m: float = field(0.0, "riser position along world x", check=in_range(-2.0, 2.0))
