@@ -50,6 +50,7 @@ class SequenceClock:
 
     def __init__(self):
         self.start_s: float | None = None
+        self.start_wall_s: float | None = None
 
 
 def _stamp_s(stamp) -> float:
@@ -145,6 +146,7 @@ class DemoMonitorNode(Node):
             if self.policy_state != "RUNNING" or self.core.finished_because is not None:
                 return
             self.sequence.start_s = self.last_stamp_s
+            self.sequence.start_wall_s = time.monotonic()
             print(f"sequence starts at sim time {self.sequence.start_s:.2f} s (t = 0 below)",
                   flush=True)
             print(TABLE_HEADER, flush=True)
@@ -276,6 +278,11 @@ def main(argv: list[str] | None = None) -> int:
     verdict = core.verdict()
     print(f"{len(core.rows)} table rows, {heartbeats} goal_pose heartbeats sent, policy/start "
           f"after {startup.start_attempts} request(s)", flush=True)
+    if clock.start_wall_s is not None and core.rows:
+        wall_s = time.monotonic() - clock.start_wall_s
+        sim_s = monitor.last_stamp_s - clock.start_s
+        print(f"sequence: {sim_s:.1f} s of sim time in {wall_s:.1f} s wall "
+              f"({sim_s / max(wall_s, 1e-9):.1f} x realtime, lockstep)", flush=True)
     print(format_verdict(verdict, config), flush=True)
     return 0 if verdict.success else 1
 
