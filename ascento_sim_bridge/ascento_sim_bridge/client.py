@@ -7,16 +7,17 @@ client.
 """
 from __future__ import annotations
 
+import array
 import time
 
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 
-from ascento_core.joint_command import JointCommand, to_message_fields
+from ascento_core.joint_command import JointCommand
 from ascento_core.robot import RobotSpec
 from ascento_sim_bridge.controllers import RobotReading
-from ascento_sim_bridge.node import COMMAND_QOS, SENSOR_QOS, stamp_msg, stamp_ns_of
+from ascento_sim_bridge.node import COMMAND_QOS, SENSOR_QOS, _doubles, stamp_msg, stamp_ns_of
 
 
 class ControllerClient(Node):
@@ -48,20 +49,30 @@ class ControllerClient(Node):
         self._msg = JointState()
         self._msg.name = list(robot.joint_names)
 
+    def _off_grid(self, stamp_ns: int) -> bool:
+        # Lockstep answers only period starts: the samples in between are dropped before any
+        # conversion (4 of 5 at 250 Hz sensors, 50 Hz control).
+        return self.lockstep and stamp_ns % self.period_ns != 0
+
     def _on_imu(self, msg: Imu) -> None:
+        stamp_ns = stamp_ns_of(msg.header.stamp)
+        if self._off_grid(stamp_ns):
+            return
         o, w = msg.orientation, msg.angular_velocity
-        self._imu = (stamp_ns_of(msg.header.stamp), np.array([o.w, o.x, o.y, o.z]),
-                     np.array([w.x, w.y, w.z]))
+        self._imu = (stamp_ns, np.array([o.w, o.x, o.y, o.z]), np.array([w.x, w.y, w.z]))
         self._maybe_answer()
 
     def _on_joints(self, msg: JointState) -> None:
+        stamp_ns = stamp_ns_of(msg.header.stamp)
+        if self._off_grid(stamp_ns):
+            return
         key = tuple(msg.name)
         order = self._order_cache.get(key)
         if order is None:
             order = self._order_cache[key] = np.array([key.index(n) for n in self.robot.joint_names])
         position = np.frombuffer(msg.position, dtype=np.float64)[order]
         velocity = np.frombuffer(msg.velocity, dtype=np.float64)[order]
-        self._joints = (stamp_ns_of(msg.header.stamp), position, velocity)
+        self._joints = (stamp_ns, position, velocity)
         self._maybe_answer()
 
     def _maybe_answer(self) -> None:
@@ -91,12 +102,13 @@ class ControllerClient(Node):
             self.on_answer(reading, command)
 
     def publish_command(self, command: JointCommand, stamp_ns: int) -> None:
-        fields = to_message_fields(command, self.robot)
+        # The fields of to_message_fields (empty position = damping), from the arrays' bytes.
         msg = self._msg
         msg.header.stamp = stamp_msg(stamp_ns)
-        msg.position = fields["position"]
-        msg.velocity = fields["velocity"]
-        msg.effort = fields["effort"]
+        msg.position = _doubles(command.position_rad) if command.position_rad is not None \
+            else array.array("d")
+        msg.velocity = _doubles(command.velocity_rad_s)
+        msg.effort = _doubles(command.effort_nm)
         self.publisher.publish(msg)
 
     def realtime_factor(self) -> float:

@@ -149,13 +149,15 @@ class SimNode(Node):
             self.clock_pub.publish(self._clock_msg)
         imu = self._imu_msg
         imu.header.stamp = stamp
-        q, w, a = sample.orientation_wxyz, sample.angular_velocity_rad_s, sample.linear_acceleration_m_s2
+        # tolist: one conversion per vector instead of a float() per element.
+        q, w, a = (sample.orientation_wxyz.tolist(), sample.angular_velocity_rad_s.tolist(),
+                   sample.linear_acceleration_m_s2.tolist())
         o = imu.orientation
-        o.w, o.x, o.y, o.z = float(q[0]), float(q[1]), float(q[2]), float(q[3])
+        o.w, o.x, o.y, o.z = q
         g = imu.angular_velocity
-        g.x, g.y, g.z = float(w[0]), float(w[1]), float(w[2])
+        g.x, g.y, g.z = w
         acc = imu.linear_acceleration
-        acc.x, acc.y, acc.z = float(a[0]), float(a[1]), float(a[2])
+        acc.x, acc.y, acc.z = a
         self.imu_pub.publish(imu)
         joints = self._joint_msg
         joints.header.stamp = stamp
