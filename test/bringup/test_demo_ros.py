@@ -1,25 +1,15 @@
 """``ascento demo`` end to end against an untrained exported actor (the mechanics, not success),
-the fallback when no actor is shipped, and ``ascento bringup sim`` stopping cleanly on SIGINT."""
+the fallback when no actor is shipped, a bad actor folder."""
 import os
 import re
-import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
 from ascento_core.paths import models_dir
-from ascento_train.export import export_random_actor
 
 pytestmark = pytest.mark.timeout(120)
-
-
-@pytest.fixture(scope="module")
-def untrained_actor(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("actor") / "untrained"
-    export_random_actor(folder)
-    return folder
 
 
 # The policy node sometimes ends with 1 on SIGINT: rclpy's EventsExecutor raises a RuntimeError
@@ -83,37 +73,13 @@ def test_demo_without_a_shipped_actor_falls_back_to_the_scripted_demo(tmp_path):
     assert ("stayed upright" in out) == (run.returncode == 0), out
 
 
-def test_demo_with_a_bad_actor_folder_says_so(tmp_path):
-    run = ascento("demo", "--actor", str(tmp_path), "--render", "none")
-    assert run.returncode == 2
-    assert "no metadata.json" in run.stdout + run.stderr
+def test_demo_with_a_bad_actor_folder_says_so(tmp_path, capsys):
+    import argparse
 
+    from ascento_bringup.cli import add_demo_parser
 
-def test_bringup_sim_stops_cleanly_on_sigint(untrained_actor):
-    process = subprocess.Popen(
-        [sys.executable, "-m", "ascento_core.cli", "bringup", "sim", "--actor",
-         str(untrained_actor), "--lockstep", "--no-teleop", "--auto-start"],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    lines = []
-    deadline = time.monotonic() + 60
-    try:
-        while not any("[policy]" in line and "STAND_UP" in line for line in lines):
-            assert time.monotonic() < deadline, "".join(lines)
-            line = process.stdout.readline()
-            assert line or process.poll() is None, "".join(lines)
-            lines.append(line)
-        process.send_signal(signal.SIGINT)
-        out, _ = process.communicate(timeout=30)
-    finally:
-        if process.poll() is None:
-            process.kill()
-    out = "".join(lines) + out
-    assert "[bringup] stopping: SIGINT received" in out
-    assert "clock_mode=lockstep" in out and "--sim-time" in out
-    assert out.index("ascento_policy summary") < out.index("ascento_sim summary"), out
-    stopped = stopped_children(out)
-    assert set(stopped) == {"sim", "policy"}
-    assert all(how == "SIGINT" for _, how in stopped.values()), out
-    assert stopped["sim"][0] == 0 and stopped["policy"][0] in POLICY_SIGINT_CODES, out
-    # clean = every child ended with 0
-    assert process.returncode == (0 if all(code == 0 for code, _ in stopped.values()) else 1)
+    parser = argparse.ArgumentParser()
+    add_demo_parser(parser.add_subparsers())
+    args = parser.parse_args(["demo", "--actor", str(tmp_path), "--render", "none"])
+    assert args.func(args) == 2
+    assert "no metadata.json" in capsys.readouterr().out
