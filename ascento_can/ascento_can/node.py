@@ -109,7 +109,14 @@ def run_driver(args) -> int:
             msg.position = snapshot.position_rad.tolist()
             msg.velocity = snapshot.velocity_rad_s.tolist()
             msg.effort = snapshot.effort_nm.tolist()
-            state_pub.publish(msg)
+            if not rclpy.ok():
+                break  # ROS shut down (Ctrl-C): the finally block still sends the stop cycles
+            try:
+                state_pub.publish(msg)
+            except Exception as error:  # noqa: BLE001 - shutdown races end the loop, not the stop
+                if rclpy.ok():
+                    log.error(f"joint_states publish failed: {error!r}")
+                break
             slack = deadline - time.monotonic()
             if slack > 0:
                 time.sleep(slack)
@@ -130,6 +137,8 @@ def run_driver(args) -> int:
         thread.join(timeout=1.0)
         with lock:
             driver.stop()
+        print(f"ascento can: motors stopped: {config.stop_cycles} damping cycles sent, motor mode "
+              f"exited ({driver.diagnostics()['fault'] or 'no fault'})", file=sys.stderr, flush=True)
         for bus in buses.values():
             bus.shutdown()
         node.destroy_node()

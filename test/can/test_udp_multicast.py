@@ -2,6 +2,7 @@
 over python-can's udp_multicast. Skips cleanly where multicast cannot start (no route)."""
 import os
 import random
+import signal
 import subprocess
 import sys
 import time
@@ -134,5 +135,8 @@ def test_driver_node_over_dds_and_can(multicast):
         executor.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=context)
-        node_proc.terminate()
-        node_proc.wait(timeout=10)
+        node_proc.send_signal(signal.SIGINT)  # Ctrl-C: stop cycles, exit motor mode, no traceback
+        output, _ = node_proc.communicate(timeout=20)
+    assert "motors stopped" in output, output[-3000:]
+    assert "Traceback" not in output, output[-3000:]
+    assert node_proc.returncode == 0, output[-3000:]
