@@ -50,22 +50,24 @@ class ActionDecoder:
         if action.shape != (len(self.joint_names),):
             raise ValueError(f"action has shape {action.shape}, contract has "
                              f"{len(self.joint_names)} actions")
-        beyond = np.abs(action) > self.action_clip
-        self.counters.action_clipped += int(beyond.sum())
-        return np.clip(action, -self.action_clip, self.action_clip)
+        # ndarray methods and count_nonzero: the np.* wrappers cost more than the 6-value work.
+        self.counters.action_clipped += int(np.count_nonzero(np.abs(action) > self.action_clip))
+        return action.clip(-self.action_clip, self.action_clip)
 
     def decode(self, clipped_action: np.ndarray) -> JointTargets:
         target = self.offset + self.scale * np.asarray(clipped_action, dtype=np.float64)
         position = np.where(self.is_position, target, 0.0)
         velocity = np.where(self.is_position, 0.0, target)
-        clamped_position = np.clip(position, self.lower_rad, self.upper_rad)
-        clamped_velocity = np.clip(velocity, -self.speed_limit_rad_s, self.speed_limit_rad_s)
+        clamped_position = position.clip(self.lower_rad, self.upper_rad)
+        clamped_velocity = velocity.clip(-self.speed_limit_rad_s, self.speed_limit_rad_s)
         position_hits = clamped_position != position
         velocity_hits = clamped_velocity != velocity
-        self.counters.clamped_position += int(position_hits.sum())
-        self.counters.clamped_velocity += int(velocity_hits.sum())
-        for index in np.flatnonzero(position_hits | velocity_hits):
-            self.counters.per_joint[self.joint_names[index]] += 1
+        hits = position_hits | velocity_hits
+        if hits.any():
+            self.counters.clamped_position += int(np.count_nonzero(position_hits))
+            self.counters.clamped_velocity += int(np.count_nonzero(velocity_hits))
+            for index in np.flatnonzero(hits):
+                self.counters.per_joint[self.joint_names[index]] += 1
         return JointTargets(clamped_position, clamped_velocity)
 
     def default_targets(self, measured_position_rad: np.ndarray, fraction: float) -> JointTargets:

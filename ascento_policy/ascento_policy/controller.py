@@ -88,11 +88,22 @@ class PolicyController:
         if imu is None or joints is None:
             return
         observation = self.builder.rehearse(imu, joints, teleop, self.last_action, self.period_s)
-        if observation is not None:
-            try:
-                self.network(observation)
-            except Exception:  # noqa: BLE001 - the tick itself reports inference errors
-                pass
+        if observation is None:
+            return
+        try:
+            raw_action = np.asarray(self.network(observation), dtype=np.float64)
+        except Exception:  # noqa: BLE001 - the tick itself reports inference errors
+            return
+        if raw_action.shape != (self.contract.action_size,):
+            return
+        counters = self.decoder.counters
+        saved = (counters.action_clipped, counters.clamped_position, counters.clamped_velocity,
+                 dict(counters.per_joint))
+        try:
+            self.decoder.decode(self.decoder.clip(raw_action))
+        finally:
+            (counters.action_clipped, counters.clamped_position, counters.clamped_velocity,
+             counters.per_joint) = saved
 
     def tick(self, now_s: float, imu: ImuSample | None, joints: JointSample | None,
              teleop: TeleopCommand, teleop_received_s: float | None,
@@ -136,7 +147,7 @@ class PolicyController:
                     safety.inference_failed(now_s, f"inference returned shape {raw_action.shape}, "
                                             f"expected ({self.contract.action_size},)")
                     raw_action = None
-                elif not np.all(np.isfinite(raw_action)):
+                elif not np.isfinite(raw_action).all():
                     safety.output_not_finite(now_s, f"action is not finite: {raw_action.tolist()}")
 
         state = safety.state

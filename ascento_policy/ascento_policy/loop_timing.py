@@ -231,6 +231,11 @@ class RealtimeLoop:
             if self._prepare is not None:
                 sleep_until_monotonic_ns(schedule.next_deadline_ns - self._prepare_lead_ns)
                 self._prepare()
+                # Busy-wait the rest of the lead: a sleep would hand the core (and its caches)
+                # to another process right after the warm-up.
+                deadline_ns = schedule.next_deadline_ns
+                while time.monotonic_ns() < deadline_ns:
+                    pass
             sleep_until_monotonic_ns(schedule.next_deadline_ns)
             woke_ns = time.monotonic_ns()
             deadline_ns, missed = schedule.wake(woke_ns)

@@ -200,7 +200,7 @@ class ObservationBuilder:
         if fallback:
             self.counters.orientation_fallback_used += 1
         velocities = self.joint_velocities(joints, period_s)
-        if not np.all(np.isfinite(velocities)):
+        if not np.isfinite(velocities).all():
             raise ObservationError(f"joint velocities are not finite: {velocities.tolist()}")
         goal, heading, height, stair = self.teleop_terms(teleop)
         if not np.isfinite(float(goal.sum()) + heading + height):

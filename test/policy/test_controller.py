@@ -176,4 +176,5 @@ def test_rehearsal_before_a_tick_changes_nothing_the_tick_does(torchscript_actor
         t = round(t + 0.02, 10)
     assert State.RUNNING in seen, plain.safety.transitions
     assert vars(plain.builder.counters) == vars(rehearsed.builder.counters)
+    assert vars(plain.decoder.counters) == vars(rehearsed.decoder.counters)
     assert plain.builder.counters.goal_direction_clipped > 0
