@@ -1,4 +1,5 @@
 """The sim node in its own process, driven over real DDS from this test process."""
+import copy
 import json
 import subprocess
 import sys
@@ -32,6 +33,12 @@ from ascento_sim_bridge.node import (  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(90)]
 
+# The recorders share the executor with the controller, whose answer lets the sim publish the
+# next period's 5 samples before they have taken the last one: a history of 5 would then drop
+# it on the test's side. Depth is not part of QoS matching, so this still checks the sensor QoS.
+RECORDER_QOS = copy.copy(SENSOR_QOS)
+RECORDER_QOS.depth = 100
+
 
 @pytest.fixture
 def ros():
@@ -53,8 +60,9 @@ def test_lockstep_across_two_processes_offers_the_robot_interface(ros):
                      "lockstep_wait_timeout_s=5.0"]) as sim:
         client = ControllerClient(robot, HoldController(robot), lockstep=True)
         append = lambda key: (lambda msg: received[key].append(msg))  # noqa: E731
-        client.create_subscription(Imu, "imu", append("imu"), SENSOR_QOS)
-        client.create_subscription(JointState, "joint_states", append("joint_states"), SENSOR_QOS)
+        client.create_subscription(Imu, "imu", append("imu"), RECORDER_QOS)
+        client.create_subscription(JointState, "joint_states", append("joint_states"),
+                                   RECORDER_QOS)
         client.create_subscription(Clock, "/clock", append("clock"), CLOCK_QOS)
         client.create_subscription(Odometry, "sim_ground_truth/odom", append("odom"), SENSOR_QOS)
         client.create_subscription(Float64MultiArray, "sim_ground_truth/contacts",
@@ -73,7 +81,7 @@ def test_lockstep_across_two_processes_offers_the_robot_interface(ros):
     assert all(len(m.position) == len(m.velocity) == len(m.effort) == 6 for m in states)
     stamps = np.array([stamp_ns_of(m.header.stamp) for m in states])
     steps = np.diff(stamps)
-    assert np.all(steps == 4_000_000), "joint_states at 250 Hz of sim time, none lost"
+    assert np.all(steps == 4_000_000), f"joint_states at 250 Hz of sim time, none lost: {[(i, int(s)) for i, s in enumerate(steps) if s != 4_000_000]} of {len(steps)}"
     imu = received["imu"][-1]
     assert imu.header.frame_id == "imu_link"
     assert imu.orientation_covariance[0] > 0 and imu.linear_acceleration_covariance[8] > 0
