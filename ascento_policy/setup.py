@@ -1,22 +1,9 @@
 """ament_python package ascento_policy: builds with colcon on the robot and pip-installs into .venv."""
-import os
+from glob import glob
 
 from setuptools import find_packages, setup
 
 PACKAGE = "ascento_policy"
-HERE = os.path.dirname(os.path.abspath(__file__))
-
-
-def share_tree(folder):
-    """data_files entries installing every file under ``folder`` into share/PACKAGE/folder."""
-    entries = []
-    for directory, _, files in os.walk(os.path.join(HERE, folder)):
-        relative = os.path.relpath(directory, HERE)
-        if files and "__pycache__" not in relative:
-            entries.append((os.path.join("share", PACKAGE, relative),
-                            [os.path.join(relative, f) for f in sorted(files)]))
-    return entries
-
 
 setup(
     name=PACKAGE,
@@ -25,7 +12,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
-        *share_tree("config"),
+        ("share/" + PACKAGE + "/config", sorted(glob("config/*.yaml"))),
     ],
     install_requires=["setuptools"],
     zip_safe=False,

@@ -50,6 +50,11 @@ def test_colcon_builds_all_packages_and_lookups_use_the_install(colcon_install):
         assert marker.is_file(), f"{package}: ament index marker not installed"
         assert (colcon_install / package / "share" / package / "package.xml").is_file()
     assert (colcon_install / "ascento_models/share/ascento_models/ascento/ascento.xml").is_file()
+    for link in (WORKSPACE / "src").iterdir():
+        package = "ascento_models" if link.name == "models" else link.name
+        for source in sorted((link / "config").glob("*.yaml")):
+            installed = colcon_install / package / "share" / package / "config" / source.name
+            assert installed.is_file(), f"{package}: {source.name} not installed"
 
     env = dict(os.environ)
     env["AMENT_PREFIX_PATH"] = os.pathsep.join(str(colcon_install / p) for p in sorted(PACKAGES))
