@@ -61,27 +61,9 @@ def run_sim(args) -> int:
 
 # ---- ascento demo -----------------------------------------------------------------------------
 
-def add_demo_parser(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "demo", help="the simulated robot driven over DDS by a scripted balance controller",
-        description="Starts the sim node (lockstep) in its own process and a scripted client "
-        "that sees only imu and joint_states and answers joint_commands: it balances the "
-        "wheeled inverted pendulum on the wheel velocity targets and changes the base height "
-        "with the legs. Prints what the robot did (from sim_ground_truth/odom) and writes a "
-        "rendered contact sheet / animation.")
-    parser.add_argument("--seconds", type=float, default=10.0, help="sim time (default 10)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--render", default="runs/demo/sim_demo.png", metavar="FILE",
-                        help=".png contact sheet, .gif, .mp4 (needs ffmpeg), or 'none' "
-                        "(default runs/demo/sim_demo.png)")
-    parser.add_argument("--render-fps", type=float, default=None, metavar="HZ",
-                        help="frames per sim second (default: 1 for .png, 10 otherwise); "
-                        "software rendering costs ~0.1 s a frame here")
-    parser.add_argument("--push", action="store_true", help="random base pushes on")
-    parser.set_defaults(func=run_demo)
-
-
 def run_demo(args) -> int:
+    """The scripted balance demo (``ascento demo --scripted``, ascento_bringup); ``args`` needs
+    seconds, seed, render, render_fps and push."""
     import rclpy
     from nav_msgs.msg import Odometry
     from rclpy.experimental import EventsExecutor
