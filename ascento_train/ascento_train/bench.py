@@ -44,9 +44,9 @@ def measure(num_envs: int = 512, steps: int = 100, warmup: int = 20, seed: int =
     inner = {"s": 0.0}
     step = physics.step
 
-    def timed_step(ctrl, substeps):
+    def timed_step(ctrl, substeps, active=None):
         t = time.perf_counter()
-        step(ctrl, substeps)
+        step(ctrl, substeps, active)
         inner["s"] += time.perf_counter() - t
 
     physics.step = timed_step
