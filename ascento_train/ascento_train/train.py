@@ -116,7 +116,7 @@ def save_checkpoint(path: Path, alg, env, state: dict, config: TrainConfig) -> N
         "pos_bias": env.pos_bias_switch.state_dict(), "config": config.to_dict(),
         "observation_terms": observation_layout(), "critic_size": env.critic_size,
         "contract_fingerprint": env.contract.fingerprint, "counters": dict(env.counters),
-        "git_commit": git_commit(),
+        "git_commit": state.get("git_commit") or git_commit(),
     })
     tmp = path.with_suffix(".tmp")
     torch.save(body, tmp)
@@ -146,6 +146,8 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
     (run_dir / "config.json").write_text(json.dumps(config.to_dict(), indent=2) + "\n")
     env = AscentoStairEnv(config)
     alg = build_algorithm(env, config)
+    # The commit of the code this process runs (taken at start, not at each save).
+    commit = git_commit()
     state = {"iteration": 0, "env_steps": 0, "wall_time_s": 0.0}
     if resume is not None:
         checkpoint = load_checkpoint(resume)
@@ -155,9 +157,12 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
         env.pos_bias_switch.load_state_dict(checkpoint["pos_bias"])
         state = {"iteration": int(checkpoint["iter"]), "env_steps": int(checkpoint["env_steps"]),
                  "wall_time_s": float(checkpoint["wall_time_s"])}
+        if checkpoint.get("git_commit") and checkpoint["git_commit"] != commit:
+            commit = f"{checkpoint['git_commit']} then {commit}"
         env.reset()
         print(f"[train] resumed {resume} at iteration {state['iteration']} "
               f"({state['env_steps']} env steps, {state['wall_time_s']:.0f} s)", flush=True)
+    state["git_commit"] = commit
     env.randomize_episode_progress()
     # Iterations are counted from 0 over the whole run, so a resumed run stops where the
     # uninterrupted one would have.
