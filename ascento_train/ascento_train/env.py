@@ -317,6 +317,10 @@ class AscentoStairEnv:
         a = actions.detach().cpu().numpy().astype(np.float64)
         a = np.where(np.isfinite(a), a, 0.0)
         clipped, ctrl = self.decode_actions(a)
+        # Joint positions of the previous control step: the observation's joint velocities are
+        # the position change over this period (as on the robot), so keep them past the update
+        # of prev_joint_pos below (which already holds this step's positions for the next one).
+        observation_previous_joint_pos = self.prev_joint_pos.copy()
         self.physics.step(ctrl, self.decimation, self.active_envs)
         self.step_count += 1
         state = self._read_state()
@@ -339,8 +343,10 @@ class AscentoStairEnv:
         if done_ids.size:
             self._reset_envs(done_ids)
             fresh[done_ids] = True
+            # a fresh episode starts at rest: its previous positions are its reset positions
+            observation_previous_joint_pos[done_ids] = self.prev_joint_pos[done_ids]
         self._apply_pushes()
-        self._obs = self._compute_observations(fresh)
+        self._obs = self._compute_observations(fresh, observation_previous_joint_pos)
         self.episode_length_buf[:] = torch.from_numpy(self.step_count)
         return (self._obs, torch.from_numpy(rew.astype(np.float32)),
                 torch.from_numpy(done.astype(np.int64)), extras)
@@ -460,7 +466,8 @@ class AscentoStairEnv:
         self.counters["pushes"] += int(ids.size)
 
     # -- observations --------------------------------------------------------------------------
-    def _compute_observations(self, fresh: np.ndarray) -> TensorDict:
+    def _compute_observations(self, fresh: np.ndarray,
+                              previous_joint_pos: np.ndarray | None = None) -> TensorDict:
         qpos, qvel = self.physics.qpos, self.physics.qvel
         # The imu site sits in the base frame without rotation: its gyro is the free joint's
         # body-frame angular velocity and its framequat the base quaternion.
@@ -469,8 +476,9 @@ class AscentoStairEnv:
         base_xy = qpos[:, :2]
         joint_pos = qpos[:, self.joints.qpos]
         inputs = actor_inputs(gyro, quat, base_xy, self.goal_xy, self.goal_yaw, self.height_command,
-                              self.stair_mode, joint_pos, self.prev_joint_pos, self.last_action,
-                              self.dt, self.robot)
+                              self.stair_mode, joint_pos,
+                              self.prev_joint_pos if previous_joint_pos is None else previous_joint_pos,
+                              self.last_action, self.dt, self.robot)
         clean = build_actor_observation(inputs)
         if self.noise_level > 0.0:
             noisy = build_actor_observation(inputs, rng=self.rng, noise_level=self.noise_level)

@@ -39,6 +39,7 @@ def test_env_observation_equals_observation_from_state():
     env = AscentoStairEnv(noise_free())
     rng = np.random.default_rng(0)
     for _ in range(3):
+        before = env.physics.qpos[:, env.joints.qpos].copy()  # one control period ago
         env.step(torch.from_numpy(rng.normal(0, 0.3, (8, 6)).astype(np.float32)))
     obs = env.get_observations()["policy"].numpy()
     for i in range(8):
@@ -49,8 +50,9 @@ def test_env_observation_equals_observation_from_state():
         ref = observation_from_state(model, data, goal_xy=env.goal_xy[i], goal_yaw=env.goal_yaw[i],
                                      height_command_m=env.height_command[i],
                                      stair_mode=env.stair_mode[i], last_action=env.last_action[i],
-                                     previous_joint_positions=env.prev_joint_pos[i])
+                                     previous_joint_positions=before[i])
         np.testing.assert_allclose(obs[i], ref, atol=1e-5)
+    assert np.abs(obs[:, term_slices()["joint_velocities"]]).max() > 0.01, "velocities all zero"
 
 
 def test_noise_is_uniform_and_actor_only():
@@ -74,3 +76,47 @@ def test_no_bool_and_no_privileged_ablations():
     on_stairs = stairs_env.tiles.stairs[stairs_env.tile_ids]
     assert on_stairs.any()
     np.testing.assert_array_equal(stairs_env.stair_mode, on_stairs.astype(float))
+
+
+def test_env_observation_over_steps_equals_a_plain_loop():
+    """Regression: the env once set prev_joint_pos to the current positions before building the
+    observation, so every joint velocity the actor saw in training was 0 while the robot (and
+    observation_from_state) report the real position change. Step the env and a plain MjData loop
+    from the same model and state with the same actions and compare the observations."""
+    from ascento_core.robot import load_robot
+
+    robot = load_robot()
+    env = AscentoStairEnv(noise_free())
+    i = 0
+    model = env.physics.models[i]
+    data = mujoco.MjData(model)
+    mujoco.mj_setState(model, data, env.physics._state[i], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    mujoco.mj_forward(model, data)
+    joints = [model.joint(n).qposadr[0] for n in robot.joint_names]
+    s = term_slices()
+    stair = float(env.get_observations()["policy"].numpy()[i, s["stair_mode"]][0])
+    rng = np.random.default_rng(3)
+    last, previous = np.zeros(6), data.qpos[joints].copy()
+    moved = 0.0
+    for _ in range(5):
+        actions = rng.uniform(-0.5, 0.5, size=(env.num_envs, 6))
+        obs_td = env.step(torch.as_tensor(actions, dtype=torch.float32))[0]
+        clipped, ctrl = env.decode_actions(actions)
+        data.ctrl[:] = ctrl[i]
+        previous = data.qpos[joints].copy()
+        for _ in range(env.decimation):
+            mujoco.mj_step(model, data)
+        last = clipped[i]
+        reference = observation_from_state(model, data, goal_xy=env.goal_xy[i], goal_yaw=env.goal_yaw[i],
+                                           height_command_m=env.height_command[i], stair_mode=stair,
+                                           last_action=last, previous_joint_positions=previous)
+        observed = obs_td["policy"].numpy()[i]
+        for term in ("joint_positions", "joint_velocities", "last_action"):
+            np.testing.assert_allclose(observed[s[term]], reference[s[term]], atol=1e-4, err_msg=term)
+        # The env reads the IMU terms from the state, observation_from_state (like the sim node)
+        # from MuJoCo's sensors, which are computed before the last substep's integration: a
+        # 2 ms lag, small unless the base tumbles (orientation also enters the goal terms).
+        for term in ("projected_gravity", "goal_direction", "heading_error"):
+            np.testing.assert_allclose(observed[s[term]], reference[s[term]], atol=5e-3, err_msg=term)
+        moved = max(moved, float(np.abs(observed[s["joint_velocities"]]).max()))
+    assert moved > 0.05, "joint velocities stayed zero: the finite difference is not observed"
