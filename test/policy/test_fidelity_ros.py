@@ -160,13 +160,13 @@ def shipped_actors() -> list[Path]:
 GOAL_WORLD = np.array([1.5, 0.0])
 
 
-# The actor shipped so far (models/actors/ascento_stairs, 24.5 M env steps) does not reach this
-# goal through the stack: in ./run demo it falls 0.4 s into the hold phase, and this harness has
-# not yet been seen to receive ground truth with it (KeyError 'xy'). Both are open work of issues
-# 3 and 4; strict: the day it passes, the marker must go.
+# The actor shipped so far (models/actors/ascento_stairs) was trained while the training env
+# observed every joint velocity as 0 (fixed since; see docs/training.md), so with real velocities
+# it falls within 0.5 s, and this harness then gets no ground truth (KeyError 'xy'). Retraining is
+# open work of issue 3; strict: the day a shipped actor passes, the marker must go.
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="shipped actor does not yet reach the goal through the "
-                   "stack (issues 3/4 open; see docs/training.md)")
+@pytest.mark.xfail(strict=True, reason="the shipped actor was trained on zero joint-velocity "
+                   "observations and falls (docs/training.md); retrain")
 @pytest.mark.parametrize("actor", shipped_actors() or [pytest.param(None, marks=pytest.mark.skip(
     reason="no trained actor ships under models/actors/ yet"))])
 def test_trained_actor_reaches_its_goal_through_the_stack(actor):
