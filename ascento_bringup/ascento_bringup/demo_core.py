@@ -20,6 +20,11 @@ from ascento_bringup.settings import DemoConfig
 
 HOLD, CLIMB, DONE = "hold", "climb", "done"
 
+# Sequence times are differences of float stamps (sim time of ~1e3 s minus a start time), so a
+# sample meant for t = 3.0 s can arrive as 2.9999999. Phase boundaries and table rows use the
+# same tolerance, so the row printed "at 3.0" is in the phase that starts at 3.0.
+TIME_TOLERANCE_S = 1e-6
+
 
 @dataclass
 class TeleopCommand:
@@ -57,9 +62,9 @@ class GoalScript:
         self.goal_world_xy = np.array([config.goal_x_m, config.goal_y_m])
 
     def phase_at(self, t_s: float) -> str:
-        if t_s < self.config.hold_s:
+        if t_s + TIME_TOLERANCE_S < self.config.hold_s:
             return HOLD
-        if t_s < self.config.sequence_s():
+        if t_s + TIME_TOLERANCE_S < self.config.sequence_s():
             return CLIMB
         return DONE
 
@@ -156,11 +161,11 @@ class DemoMonitorCore:
         elif self.reached_at_s is None:
             self._within_since_s = None
         row = None
-        if t + 1e-9 >= self._next_row_s:
+        if t + TIME_TOLERANCE_S >= self._next_row_s:
             row = TableRow(t, phase, float(position[0]), float(position[2]), math.degrees(pitch),
                            self.policy_state, distance)
             self.rows.append(row)
-            while self._next_row_s <= t + 1e-9:
+            while self._next_row_s <= t + TIME_TOLERANCE_S:
                 self._next_row_s += c.table_period_s
         if self.reached_at_s is not None:
             self.finished_because = "goal reached"

@@ -40,6 +40,19 @@ def test_goal_script_holds_then_steers_to_the_goal_in_the_heading_frame():
     assert script.phase_at(7.0) == DONE
 
 
+def test_phase_boundaries_and_table_rows_agree_on_float_stamp_differences():
+    """A sample meant for t = 3.0 s arrives as 1002.02 - 999.02 = 2.9999999999999; the row the
+    table prints at "3.0" must be in the phase that starts at 3.0 (a CI run printed 'climb')."""
+    config = demo_config(hold_s=1.0, climb_s=2.0)
+    script = GoalScript(config, 0.46)
+    t = (1002.02 - 999.02) - 1e-12
+    assert t < 3.0 and script.phase_at(t) == DONE and script.phase_at(1.0 - 1e-12) == CLIMB
+    core = monitor(hold_s=1.0, climb_s=2.0, end_on_fall=False)
+    rows = [core.observe(sample(k * 0.5 - 1e-12, -0.6)) for k in range(7)]
+    assert [r.phase for r in rows] == [HOLD] * 2 + [CLIMB] * 4 + [DONE]
+    assert core.finished_because == "sequence complete"
+
+
 def test_config_height_command_and_validation():
     assert GoalScript(demo_config(height_command_m=0.35), 0.46).height_m == 0.35
     with pytest.raises(ConfigError, match="goal_x_m"):
