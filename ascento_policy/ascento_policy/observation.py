@@ -109,6 +109,17 @@ class ObservationBuilder:
         self.counters = ObservationCounters()
         self.last_projected_gravity = np.array([0.0, 0.0, -1.0])
         self._previous_joints: JointSample | None = None
+        # The 50 Hz path fills one preallocated vector by the contract's slices and scales it once
+        # (a fifth of the cost of ``assemble`` on N=1 arrays); ``reference_build`` is the shared
+        # training function, and the two are compared at construction: any difference refuses.
+        unknown = [n for n in self.term_names if n not in _FAST_TERMS]
+        if unknown:
+            raise ValueError(f"observation terms {unknown} have no deployment reconstruction")
+        self._slices = [(t.name, start, start + t.size) for t, start in
+                        zip(self.terms, np.cumsum([0] + [t.size for t in self.terms[:-1]]))]
+        self._scales = np.concatenate([np.full(t.size, float(t.scale)) for t in self.terms])
+        self._raw = np.empty(int(self._scales.size))
+        self._check_fast_path_equals_reference()
 
     # -- inputs -------------------------------------------------------------------------------
     def base_orientation(self, imu: ImuSample) -> tuple[np.ndarray, bool]:
@@ -206,6 +217,39 @@ class ObservationBuilder:
         if not np.isfinite(float(goal.sum()) + heading + height):
             raise ObservationError(f"teleop inputs are not finite: goal {goal.tolist()}, "
                                    f"heading {heading}, height {height}")
+        values = {
+            "base_angular_velocity": self.base_angular_velocity(imu),
+            "projected_gravity": projected_gravity_single(quat),
+            "goal_direction": goal,
+            "heading_error": heading,
+            "height_command": height,
+            "stair_mode": stair,
+            "joint_positions": np.asarray(joints.position_rad)[self._position_index]
+            - self._default_pose,
+            "joint_velocities": velocities,
+            "last_action": last_action,
+        }
+        self.last_projected_gravity = values["projected_gravity"]
+        raw = self._raw
+        for name, start, stop in self._slices:
+            raw[start:stop] = values[name]
+        observation = (raw * self._scales).astype(np.float32)
+        self._previous_joints = JointSample(joints.stamp_s, np.array(joints.position_rad, float),
+                                            np.array(joints.velocity_rad_s, float))
+        return observation
+
+    def reference_build(self, imu: ImuSample, joints: JointSample, teleop: TeleopCommand,
+                        last_action: np.ndarray, period_s: float) -> np.ndarray:
+        """``build`` through the training code's ``raw_terms`` + ``assemble`` (N = 1), with no
+        trace: the definition that the fast path of ``build`` must equal."""
+        saved = (self._previous_joints, dict(vars(self.counters)), self.last_projected_gravity)
+        try:
+            quat, _ = self.base_orientation(imu)
+            velocities = self.joint_velocities(joints, period_s)
+            goal, heading, height, stair = self.teleop_terms(teleop)
+        finally:
+            self._previous_joints, counters, self.last_projected_gravity = saved
+            vars(self.counters).update(counters)
         inputs = ActorObservationInputs(
             base_angular_velocity=self.base_angular_velocity(imu)[None, :],
             base_quat_wxyz=quat[None, :],
@@ -219,11 +263,29 @@ class ObservationBuilder:
             last_action=np.asarray(last_action, dtype=np.float64)[None, :],
         )
         every_term = raw_terms(inputs)
-        self.last_projected_gravity = every_term["projected_gravity"][0]
-        observation = assemble({name: every_term[name] for name in self.term_names}, self.terms)
-        self._previous_joints = JointSample(joints.stamp_s, np.array(joints.position_rad, float),
-                                            np.array(joints.velocity_rad_s, float))
-        return observation[0]
+        return assemble({name: every_term[name] for name in self.term_names}, self.terms)[0]
+
+    def _check_fast_path_equals_reference(self) -> None:
+        rng = np.random.default_rng(7)
+        quat = rng.normal(size=4)
+        n = len(self.contract.joint_names)
+        imu = ImuSample(1.0, quat / np.linalg.norm(quat), rng.normal(size=3), rng.normal(size=3))
+        teleop = TeleopCommand(rng.normal(size=2) * 0.4, 0.3, self.default_height_m, True)
+        joints = [JointSample(1.0 + k * 0.02, rng.normal(size=n), rng.normal(size=n))
+                  for k in range(2)]
+        last_action = rng.normal(size=self.contract.action_size)
+        saved = (self._previous_joints, dict(vars(self.counters)), self.last_projected_gravity)
+        try:
+            self._previous_joints = joints[0]
+            reference = self.reference_build(imu, joints[1], teleop, last_action, 0.02)
+            fast = self.build(imu, joints[1], teleop, last_action, 0.02)
+        finally:
+            self._previous_joints, counters, self.last_projected_gravity = saved
+            vars(self.counters).update(counters)
+        if fast.shape != reference.shape or not np.allclose(fast, reference, rtol=0, atol=1e-6):
+            worst = int(np.argmax(np.abs(fast - reference))) if fast.shape == reference.shape else -1
+            raise AssertionError(f"observation fast path differs from the training definition "
+                                 f"(element {worst}): {fast.tolist()} vs {reference.tolist()}")
 
     def rehearse(self, imu: ImuSample, joints: JointSample, teleop: TeleopCommand,
                  last_action: np.ndarray, period_s: float) -> np.ndarray | None:
@@ -241,6 +303,19 @@ class ObservationBuilder:
     def reset(self) -> None:
         """Forget the previous joint sample (after a gap, a difference would be meaningless)."""
         self._previous_joints = None
+
+
+# Every term ``build`` fills; ``ascento_core.observation.ACTOR_TERMS`` names the same ones.
+_FAST_TERMS = frozenset({"base_angular_velocity", "projected_gravity", "goal_direction",
+                         "heading_error", "height_command", "stair_mode", "joint_positions",
+                         "joint_velocities", "last_action"})
+
+
+def projected_gravity_single(q) -> np.ndarray:
+    """``ascento_core.math3d.projected_gravity`` of one unit quaternion (w, x, y, z), in floats:
+    the rotation of world (0, 0, -1) into the base frame, written out."""
+    w, x, y, z = (float(v) for v in q)
+    return np.array([2.0 * (w * y - x * z), -2.0 * (w * x + y * z), 2.0 * (x * x + y * y) - 1.0])
 
 
 def tilt_rad(projected_gravity: np.ndarray) -> float:

@@ -168,3 +168,37 @@ def test_tilt_from_projected_gravity():
 
 def test_robot_default_pose_matches_the_contract_used_here():
     assert np.allclose(load_robot().default_position_rad, DEFAULT)
+
+
+@pytest.mark.parametrize("options", [
+    {}, {"imu_mounting_wxyz": tuple(quat_multiply(YAW_90, PITCHED))},
+    {"joint_velocity_source": "measured"}])
+def test_fast_build_equals_the_training_functions_on_random_inputs(options):
+    """``build`` fills the vector by hand; ``reference_build`` goes through the training code's
+    ``raw_terms`` + ``assemble``. They must agree on any input, with any contract order."""
+    rng = np.random.default_rng(3)
+    terms = list(ACTOR_TERMS)
+    rng.shuffle(terms)
+    for contract in (robot_contract(), robot_contract(terms=terms)):
+        b = builder(contract, **options)
+        for k in range(200):
+            q = rng.normal(size=4)
+            sample = imu(q / np.linalg.norm(q) if k % 5 else None, rng.normal(size=3),
+                         rng.normal(size=3) + [0, 0, 9.81], stamp=1.0 + 0.02 * k)
+            js = joints(rng.normal(size=6) * 0.3, stamp=1.0 + 0.02 * k,
+                        velocity=rng.normal(size=6))
+            teleop = TeleopCommand(rng.normal(size=2), float(rng.normal()),
+                                   float(rng.uniform(0.2, 0.6)), bool(k % 2))
+            action = rng.normal(size=6)
+            expected = b.reference_build(sample, js, teleop, action, 0.02)
+            np.testing.assert_allclose(build(b, sample, js, teleop, action), expected,
+                                       rtol=0, atol=1e-6)
+
+
+def test_a_fast_path_that_differs_from_training_refuses_to_construct(monkeypatch):
+    import ascento_policy.observation as observation
+
+    # gravity pointing up: wrong for every orientation but one
+    monkeypatch.setattr(observation, "projected_gravity_single", lambda q: np.array([0, 0, 1.0]))
+    with pytest.raises(AssertionError, match="differs from the training definition"):
+        builder()
