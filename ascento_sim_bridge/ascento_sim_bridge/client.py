@@ -12,8 +12,10 @@ import time
 
 import numpy as np
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu, JointState
 
+from ascento_core.cdr import stamp_ns_of_raw
 from ascento_core.joint_command import JointCommand
 from ascento_core.robot import RobotSpec
 from ascento_sim_bridge.controllers import RobotReading
@@ -41,11 +43,14 @@ class ControllerClient(Node):
         self.last_answer: tuple[int, float] | None = None
         self.publisher = self.create_publisher(JointState, "joint_commands", COMMAND_QOS)
         self.use_imu = use_imu  # False: a controller of joint states alone (minimal client)
+        # Raw subscriptions: a sample's stamp is read from its bytes, and only the samples that
+        # are answered are deserialized (11-18 us each into Python objects).
         if use_imu:
-            self.create_subscription(Imu, "imu", self._on_imu, SENSOR_QOS)
+            self.create_subscription(Imu, "imu", self._on_imu_raw, SENSOR_QOS, raw=True)
         else:
             self._imu = (None, np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))
-        self.create_subscription(JointState, "joint_states", self._on_joints, SENSOR_QOS)
+        self.create_subscription(JointState, "joint_states", self._on_joints_raw, SENSOR_QOS,
+                                 raw=True)
         self._msg = JointState()
         self._msg.name = list(robot.joint_names)
 
@@ -53,6 +58,18 @@ class ControllerClient(Node):
         # Lockstep answers only period starts: the samples in between are dropped before any
         # conversion (4 of 5 at 250 Hz sensors, 50 Hz control).
         return self.lockstep and stamp_ns % self.period_ns != 0
+
+    def _wanted(self, raw: bytes) -> bool:
+        stamp_ns = stamp_ns_of_raw(raw)
+        return stamp_ns is None or not self._off_grid(stamp_ns)
+
+    def _on_imu_raw(self, raw: bytes) -> None:
+        if self._wanted(raw):
+            self._on_imu(deserialize_message(raw, Imu))
+
+    def _on_joints_raw(self, raw: bytes) -> None:
+        if self._wanted(raw):
+            self._on_joints(deserialize_message(raw, JointState))
 
     def _on_imu(self, msg: Imu) -> None:
         stamp_ns = stamp_ns_of(msg.header.stamp)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import array
+import copy
 import json
 import os
 import sys
@@ -30,6 +31,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
+from ascento_core.cdr import CdrTemplate, imu_template, joint_state_template
 from ascento_core.config import ConfigError
 from ascento_core.joint_command import CommandRejected
 from ascento_sim_bridge.config import SimConfig, load_sim_config, parse_overrides
@@ -52,6 +54,38 @@ def stamp_msg(stamp_ns: int) -> Time:
 
 def stamp_ns_of(stamp: Time) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def check_templates_against_rclpy(imu_cdr: CdrTemplate, imu_msg: Imu, joint_cdr: CdrTemplate,
+                                  joint_msg: JointState) -> None:
+    """The CDR templates must produce exactly what rclpy serializes for the same values."""
+    from rclpy.serialization import serialize_message
+
+    rng = np.random.default_rng(11)
+    imu = copy.deepcopy(imu_msg)
+    imu.header.stamp = stamp_msg(1_234_567_890_123)
+    imu_cdr.set_stamp_ns(1_234_567_890_123)
+    for name, field in (("orientation_xyzw", imu.orientation),
+                        ("angular_velocity", imu.angular_velocity),
+                        ("linear_acceleration", imu.linear_acceleration)):
+        axes = ("x", "y", "z", "w")[:4 if name == "orientation_xyzw" else 3]
+        values = rng.normal(size=len(axes))
+        for axis, value in zip(axes, values):
+            setattr(field, axis, float(value))
+        imu_cdr.set(name, values)
+    joints = copy.deepcopy(joint_msg)
+    joints.header.stamp = imu.header.stamp
+    joint_cdr.set_stamp_ns(1_234_567_890_123)
+    for name in ("position", "velocity", "effort"):
+        values = rng.normal(size=len(joints.name))
+        setattr(joints, name, values.tolist())
+        joint_cdr.set(name, values)
+    for what, template, msg in (("imu", imu_cdr, imu), ("joint_states", joint_cdr, joints)):
+        expected = serialize_message(msg)
+        if not template.same_message_as(expected):
+            raise RuntimeError(f"the pre-serialized {what} template differs from rclpy's "
+                               f"serialization ({len(template.to_bytes())} vs {len(expected)} "
+                               f"bytes): this rmw is not the little-endian CDR assumed")
 
 
 def _doubles(values: np.ndarray) -> array.array:
@@ -131,6 +165,15 @@ class SimNode(Node):
             imu_config.linear_acceleration_covariance_diag)
         self._joint_msg = JointState()
         self._joint_msg.name = self._joint_names
+        # The 250 Hz topics are written as pre-serialized CDR (ascento_core.cdr): the same bytes
+        # as the messages above, checked here once, without a Python message per sample.
+        self._imu_cdr = imu_template(imu_config.frame_id,
+                                     self._imu_msg.orientation_covariance,
+                                     self._imu_msg.angular_velocity_covariance,
+                                     self._imu_msg.linear_acceleration_covariance)
+        self._joint_cdr = joint_state_template(self._joint_names)
+        check_templates_against_rclpy(self._imu_cdr, self._imu_msg, self._joint_cdr,
+                                      self._joint_msg)
         self._clock_msg = Clock()
         self._odom_msg = Odometry()
         self._odom_msg.header.frame_id = "world"
@@ -143,28 +186,24 @@ class SimNode(Node):
 
     def publish_sample(self, sample: SensorSample, index_in_episode: int) -> None:
         self._last_sample = sample
-        stamp = stamp_msg(self._stamp_ns(sample.stamp_ns))
+        stamp_ns = self._stamp_ns(sample.stamp_ns)
+        stamp = stamp_msg(stamp_ns)
         if self.clock_pub is not None and sample.period_start:
             self._clock_msg.clock = stamp
             self.clock_pub.publish(self._clock_msg)
-        imu = self._imu_msg
-        imu.header.stamp = stamp
-        # tolist: one conversion per vector instead of a float() per element.
-        q, w, a = (sample.orientation_wxyz.tolist(), sample.angular_velocity_rad_s.tolist(),
-                   sample.linear_acceleration_m_s2.tolist())
-        o = imu.orientation
-        o.w, o.x, o.y, o.z = q
-        g = imu.angular_velocity
-        g.x, g.y, g.z = w
-        acc = imu.linear_acceleration
-        acc.x, acc.y, acc.z = a
-        self.imu_pub.publish(imu)
-        joints = self._joint_msg
-        joints.header.stamp = stamp
-        joints.position = _doubles(sample.joint_position_rad)
-        joints.velocity = _doubles(sample.joint_velocity_rad_s)
-        joints.effort = _doubles(sample.joint_effort_nm)
-        self.joint_state_pub.publish(joints)
+        imu = self._imu_cdr
+        imu.set_stamp_ns(stamp_ns)
+        q = sample.orientation_wxyz
+        imu.set("orientation_xyzw", (q[1], q[2], q[3], q[0]))
+        imu.set("angular_velocity", sample.angular_velocity_rad_s)
+        imu.set("linear_acceleration", sample.linear_acceleration_m_s2)
+        self.imu_pub.publish(imu.to_bytes())
+        joints = self._joint_cdr
+        joints.set_stamp_ns(stamp_ns)
+        joints.set("position", sample.joint_position_rad)
+        joints.set("velocity", sample.joint_velocity_rad_s)
+        joints.set("effort", sample.joint_effort_nm)
+        self.joint_state_pub.publish(joints.to_bytes())
         if index_in_episode % self.sim.samples_per_ground_truth == 0:
             self._publish_ground_truth(stamp)
         if self.sim.episode != self._terrain_episode:
