@@ -11,6 +11,7 @@ Two clock modes, chosen by ``use_sim_time``:
 from __future__ import annotations
 
 import array
+import copy
 import sys
 import threading
 import time
@@ -27,6 +28,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool, Float32MultiArray, MultiArrayDimension, String
 from std_srvs.srv import Trigger
 
+from ascento_core.cdr import joint_state_template
 from ascento_policy.controller import CommandOut, PolicyController
 from ascento_policy.loop_timing import DeadlineSchedule, LoopStats, RealtimeLoop
 from ascento_policy.model import joint_state_problems
@@ -121,6 +123,15 @@ class PolicyNode(Node):
         self._command_msg.name = list(self.robot.joint_names)
         self._empty_doubles = array.array("d")
         self._zero_velocities = array.array("d", bytes(8 * self.robot.num_joints))
+        # Commands go out as pre-serialized CDR (ascento_core.cdr): a targets command (position
+        # + velocity, no effort) and a damping command (empty position, zero velocity), each
+        # checked once against rclpy's serialization of the message it stands for.
+        names = list(self.robot.joint_names)
+        self._targets_cdr = joint_state_template(names, effort=False)
+        self._damping_cdr = joint_state_template(names, position=False, effort=False)
+        self._check_command_templates()
+        self._rehearsal_command = CommandOut(0.0, False, np.zeros(self.robot.num_joints),
+                                             np.zeros(self.robot.num_joints))
 
     def make_realtime_loop(self) -> RealtimeLoop:
         self._loop = RealtimeLoop(self.period_s, self._realtime_tick, self.stats,
@@ -292,7 +303,7 @@ class PolicyNode(Node):
         publishing or changing any state; the realtime loop calls it just before a deadline."""
         with self._lock:
             self.controller.rehearse(self._imu, self._joints, self._teleop)
-        serialize_message(self._command_msg)
+        self._command_bytes(self._rehearsal_command)
 
     def _realtime_tick(self, deadline_ns: int, woke_ns: int) -> None:
         self._tick(self._now_s(), time.perf_counter())
@@ -340,20 +351,48 @@ class PolicyNode(Node):
         if result.transitions:
             self._publish_transitions(result.transitions)
 
-    def _publish_command(self, publisher, command: CommandOut) -> None:
-        msg = self._command_msg
+    def _command_message(self, command: CommandOut) -> JointState:
+        """The message a command stands for: the fields of
+        ascento_core.joint_command.to_message_fields (empty position = damping, empty effort =
+        no feed-forward), in the robot's joint order."""
+        msg = copy.deepcopy(self._command_msg)
         stamp_ns = int(round(command.stamp_s * 1e9))
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-        # The fields of ascento_core.joint_command.to_message_fields (empty position = damping,
-        # empty effort = no feed-forward), filled from the arrays' bytes: no per-tick lists.
         if command.damping:
             msg.position, msg.velocity = self._empty_doubles, self._zero_velocities
         else:
             order = self._robot_order
-            msg.position = array.array("d", command.position_rad[order].astype(np.float64).tobytes())
-            msg.velocity = array.array("d", command.velocity_rad_s[order].astype(np.float64).tobytes())
+            msg.position = command.position_rad[order].astype(np.float64).tolist()
+            msg.velocity = command.velocity_rad_s[order].astype(np.float64).tolist()
         msg.effort = self._empty_doubles
-        publisher.publish(msg)
+        return msg
+
+    def _command_bytes(self, command: CommandOut) -> bytes:
+        stamp_ns = int(round(command.stamp_s * 1e9))
+        if command.damping:
+            template = self._damping_cdr
+            template.set_stamp_ns(stamp_ns)
+            return template.to_bytes()  # velocity stays the template's zeros
+        order = self._robot_order
+        template = self._targets_cdr
+        template.set_stamp_ns(stamp_ns)
+        template.set("position", command.position_rad[order])
+        template.set("velocity", command.velocity_rad_s[order])
+        return template.to_bytes()
+
+    def _check_command_templates(self) -> None:
+        rng = np.random.default_rng(5)
+        n = self.robot.num_joints
+        for command, template in (
+                (CommandOut(12.345678901, False, rng.normal(size=n), rng.normal(size=n)),
+                 self._targets_cdr), (CommandOut(0.02, True), self._damping_cdr)):
+            self._command_bytes(command)
+            if not template.same_message_as(serialize_message(self._command_message(command))):
+                raise RuntimeError("the pre-serialized joint command differs from rclpy's "
+                                   "serialization: this rmw is not the little-endian CDR assumed")
+
+    def _publish_command(self, publisher, command: CommandOut) -> None:
+        publisher.publish(self._command_bytes(command))
 
     def _publish_transitions(self, transitions) -> None:
         for transition in transitions:

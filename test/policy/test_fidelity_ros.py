@@ -177,7 +177,9 @@ def test_trained_actor_reaches_its_goal_through_the_stack(actor):
     at the end of a 6 s episode."""
     sim_config = pytest.importorskip("ascento_sim_bridge.config")
     from nav_msgs.msg import Odometry
-    from rclpy.executors import SingleThreadedExecutor
+    # The EventsExecutor, as the nodes' own main()s: with SingleThreadedExecutor spun from the
+    # lockstep loop, the teleop node's odom callback was starved in 2 of 3 runs (0 of 100 taken).
+    from rclpy.experimental import EventsExecutor
 
     from ascento_sim_bridge.node import SENSOR_QOS, SimNode
 
@@ -202,17 +204,26 @@ def test_trained_actor_reaches_its_goal_through_the_stack(actor):
             goal.pose.orientation.w = 1.0
             goal_pub.publish(goal)
             final["xy"] = np.array([p.x, p.y])
+            final["odom"] = final.get("odom", 0) + 1
 
-        teleop.create_subscription(Odometry, "sim_ground_truth/odom", on_odom, SENSOR_QOS)
-        executor = SingleThreadedExecutor()
+        odom_sub = teleop.create_subscription(Odometry, "sim_ground_truth/odom", on_odom,
+                                              SENSOR_QOS)
+        goal_sub = next(s for s in policy.subscriptions if s.topic_name.endswith("goal_pose"))
+        executor = EventsExecutor()
         for node in (sim, policy, teleop):
             executor.add_node(node)
-        for _ in range(300):
+        # Both ends of every link: a writer can see its reader before the reader accepts the
+        # writer, and best-effort samples sent in between are lost; lockstep at 20x realtime
+        # sends a whole run's ground truth in that window.
+        for _ in range(500):
             if sim.joint_state_pub.get_subscription_count() and \
-                    policy.command_pub.get_subscription_count() and sim.odom_pub.get_subscription_count():
+                    policy.command_pub.get_subscription_count() and \
+                    sim.odom_pub.get_subscription_count() and odom_sub.get_publisher_count() and \
+                    goal_pub.get_subscription_count() and goal_sub.get_publisher_count():
                 break
             executor.spin_once(timeout_sec=0.01)
         sim.run(executor, duration_s=6.5)
+        assert final.get("odom", 0) > 100, f"ground truth samples received: {final}"
         distance = float(np.linalg.norm(final["xy"] - GOAL_WORLD))
         assert policy.controller.safety.state.value == "RUNNING", \
             [f"{t.time_s:.2f} s {t.text}" for t in policy.controller.safety.transitions]
