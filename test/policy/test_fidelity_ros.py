@@ -160,15 +160,7 @@ def shipped_actors() -> list[Path]:
 GOAL_WORLD = np.array([1.5, 0.0])
 
 
-# The actor shipped so far (models/actors/ascento_stairs) was trained while the training env
-# observed every joint velocity as 0 (fixed since; see docs/training.md), so with real velocities
-# it falls within 0.5 s, and this harness then gets no ground truth (KeyError 'xy'). Retraining is
-# open work of issue 3. Not strict: a newer, short retrain also ships and may pass or not; the
-# day every shipped actor passes, the marker must go.
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="no shipped actor reaches the goal through the stack yet: "
-                   "the first was trained on zero joint-velocity observations (docs/training.md), "
-                   "the retrain is short")
 @pytest.mark.parametrize("actor", shipped_actors() or [pytest.param(None, marks=pytest.mark.skip(
     reason="no trained actor ships under models/actors/ yet"))])
 def test_trained_actor_reaches_its_goal_through_the_stack(actor):
