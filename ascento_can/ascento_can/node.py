@@ -26,7 +26,6 @@ def run_driver(args) -> int:
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     from rclpy.executors import ExternalShutdownException
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from std_srvs.srv import Trigger
 
@@ -41,15 +40,16 @@ def run_driver(args) -> int:
     except ConfigError as error:
         print(f"ascento can: bad configuration: {error}", file=sys.stderr)
         return 2
-    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                     depth=5, durability=DurabilityPolicy.VOLATILE)
+    from ascento_core.qos import rclpy_profile
+
+    sensor_qos, command_qos = rclpy_profile("sensor"), rclpy_profile("command")
     rclpy.init(args=None)
     node = rclpy.create_node("ascento_can_driver")
     log = node.get_logger()
     buses = open_buses(config)
     driver = CanMotorDriver(config, robot, buses)
     lock = threading.Lock()
-    state_pub = node.create_publisher(JointState, "joint_states", qos)
+    state_pub = node.create_publisher(JointState, "joint_states", sensor_qos)
     diag_pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
 
     def on_command(msg: JointState) -> None:
@@ -82,7 +82,7 @@ def run_driver(args) -> int:
         array.header.stamp = node.get_clock().now().to_msg()
         diag_pub.publish(array)
 
-    node.create_subscription(JointState, "joint_commands", on_command, qos)
+    node.create_subscription(JointState, "joint_commands", on_command, command_qos)
     node.create_service(Trigger, "can/reset_fault", on_reset)
     node.create_timer(1.0, publish_diagnostics)
     stop = threading.Event()

@@ -23,12 +23,12 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool, Float32MultiArray, MultiArrayDimension, String
 from std_srvs.srv import Trigger
 
 from ascento_core.cdr import joint_state_template
+from ascento_core.qos import rclpy_profile
 from ascento_policy.controller import CommandOut, PolicyController
 from ascento_policy.loop_timing import DeadlineSchedule, LoopStats, RealtimeLoop
 from ascento_policy.model import joint_state_problems
@@ -36,11 +36,10 @@ from ascento_policy.observation import (ImuSample, JointSample, TeleopCommand,
                                         heading_error_from_quat)
 from ascento_policy.safety import State
 
-SENSOR_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                        depth=5, durability=DurabilityPolicy.VOLATILE)
-COMMAND_QOS = SENSOR_QOS
-LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                         depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# docs/interfaces.md "QoS profiles", from their one definition (ascento_core.qos)
+SENSOR_QOS = rclpy_profile("sensor")
+COMMAND_QOS = rclpy_profile("command")
+LATCHED_QOS = rclpy_profile("latched")
 # The loop thread must get the GIL back quickly from the executor thread (default 5 ms).
 REALTIME_SWITCH_INTERVAL_S = 0.0002
 

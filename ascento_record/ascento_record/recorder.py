@@ -26,6 +26,8 @@ from ascento_record.bag import BagWriter
 class RecordConfig:
     topics: dict[str, str] = field({}, "topic -> message type (package/msg/Type)")
     latched_topics: list[str] = field([], "topics published TRANSIENT_LOCAL (modes, fingerprints)")
+    sensor_topics: list[str] = field([], "topics published with the BEST_EFFORT sensor profile "
+                                     "(a RELIABLE subscription would not match them)")
     queue_depth: int = field(50, "subscription queue depth", check=positive)
 
     def validate(self) -> str | None:
@@ -35,9 +37,13 @@ class RecordConfig:
             parts = msgtype.split("/")
             if len(parts) != 3 or parts[1] != "msg":
                 return f"topics.{topic}: type '{msgtype}' must look like sensor_msgs/msg/Imu"
-        for topic in self.latched_topics:
-            if topic not in self.topics:
-                return f"latched_topics: '{topic}' is not in topics"
+        for key in ("latched_topics", "sensor_topics"):
+            for topic in getattr(self, key):
+                if topic not in self.topics:
+                    return f"{key}: '{topic}' is not in topics"
+        both = set(self.latched_topics) & set(self.sensor_topics)
+        if both:
+            return f"sensor_topics: {sorted(both)} are also in latched_topics"
         return None
 
 
@@ -65,7 +71,7 @@ def git_commit() -> str:
 
 def make_recorder(node, config: RecordConfig, bag_path: Path, extra_metadata: dict | None = None):
     """Subscribe ``node`` to every topic of ``config``, writing into a new bag; returns the writer."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from ascento_core.qos import rclpy_profile
     from rclpy.serialization import deserialize_message
     from std_msgs.msg import String
 
@@ -86,10 +92,12 @@ def make_recorder(node, config: RecordConfig, bag_path: Path, extra_metadata: di
         return on_message
 
     for name, (relative, msgtype) in resolved.items():
-        latched = relative in config.latched_topics
-        qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                         depth=1 if latched else config.queue_depth,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+        if relative in config.latched_topics:
+            qos = rclpy_profile("latched")
+        elif relative in config.sensor_topics:
+            qos = rclpy_profile("sensor", depth=config.queue_depth)
+        else:
+            qos = rclpy_profile("command", depth=config.queue_depth)
         node.create_subscription(message_class(msgtype), relative, callback(name, relative), qos, raw=True)
     return writer
 

@@ -16,4 +16,6 @@ record:
     sim_ground_truth/terrain: std_msgs/msg/String
     /diagnostics: diagnostic_msgs/msg/DiagnosticArray
   latched_topics: [stair_mode, estop, policy/state, policy/contract_fingerprint, sim_ground_truth/terrain]
+  # BEST_EFFORT publishers (docs/interfaces.md, QoS profile "sensor")
+  sensor_topics: [imu, joint_states, policy/observation, policy/action, sim_ground_truth/odom]
   queue_depth: 50

@@ -25,7 +25,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, String
@@ -33,17 +32,16 @@ from std_srvs.srv import Trigger
 
 from ascento_core.cdr import CdrTemplate, imu_template, joint_state_template
 from ascento_core.config import ConfigError
+from ascento_core.qos import rclpy_profile
 from ascento_core.joint_command import CommandRejected
 from ascento_sim_bridge.config import SimConfig, load_sim_config, parse_overrides
 from ascento_sim_bridge.sim_core import SensorSample, SimRobot
 
-SENSOR_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                        depth=5, durability=DurabilityPolicy.VOLATILE)
-COMMAND_QOS = SENSOR_QOS
-LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                         depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                       depth=1, durability=DurabilityPolicy.VOLATILE)
+# docs/interfaces.md "QoS profiles", from their one definition (ascento_core.qos)
+SENSOR_QOS = rclpy_profile("sensor")
+COMMAND_QOS = rclpy_profile("command")
+LATCHED_QOS = rclpy_profile("latched")
+CLOCK_QOS = rclpy_profile("clock")
 
 REALTIME_REANCHOR_S = 0.25  # further behind than this: restart the deadlines (counted)
 

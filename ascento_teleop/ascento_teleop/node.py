@@ -17,20 +17,19 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from ascento_core.config import ConfigError, load_config_file
 from ascento_core.paths import config_file
+from ascento_core.qos import rclpy_profile
 from ascento_core.robot import load_robot
 from ascento_teleop.joystick import AbsAxis, EvdevReader, JsReader
 from ascento_teleop.mapping import TeleopConfig, TeleopMapper
 
-COMMAND_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                         depth=5, durability=DurabilityPolicy.VOLATILE)
-LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                         depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# docs/interfaces.md "QoS profiles", from their one definition (ascento_core.qos)
+COMMAND_QOS = rclpy_profile("command")
+LATCHED_QOS = rclpy_profile("latched")
 
 
 def open_reader(config: TeleopConfig, fd: int):

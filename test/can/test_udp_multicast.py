@@ -95,7 +95,7 @@ def test_driver_talks_to_motors_in_another_process(multicast):
 def test_driver_node_over_dds_and_can(multicast):
     rclpy = pytest.importorskip("rclpy")
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from ascento_core.qos import rclpy_profile
     from sensor_msgs.msg import JointState
 
     node_proc = subprocess.Popen([sys.executable, "-m", "ascento_core.cli", "can", "drive",
@@ -104,15 +104,15 @@ def test_driver_node_over_dds_and_can(multicast):
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node("can_probe", context=context)
-    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=5)
     states, faults = [], []
-    node.create_subscription(JointState, "joint_states", states.append, qos)
+    node.create_subscription(JointState, "joint_states", states.append,
+                             rclpy_profile("sensor"))
     from diagnostic_msgs.msg import DiagnosticArray
 
     node.create_subscription(DiagnosticArray, "/diagnostics",
                              lambda m: faults.extend(kv.value for s in m.status for kv in s.values
                                                      if kv.key == "fault" and kv.value), 10)
-    pub = node.create_publisher(JointState, "joint_commands", qos)
+    pub = node.create_publisher(JointState, "joint_commands", rclpy_profile("command"))
     robot = load_robot()
     target = robot.default_position_rad.copy()
     target[robot.index("left_knee")] = 1.5

@@ -83,3 +83,18 @@ def test_wrong_sizes_and_unknown_encodings_are_loud():
         imu_template("imu", np.zeros(8), np.zeros(9), np.zeros(9))
     assert stamp_ns_of_raw(b"\x00\x00\x00\x00" + bytes(8)) is None  # big endian: deserialize
     assert stamp_ns_of_raw(b"\x00\x01") is None
+
+
+def test_qos_profiles_are_the_documented_ones():
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
+    from ascento_core.qos import QOS_SPECS, rclpy_profile
+
+    sensor = rclpy_profile("sensor")
+    assert sensor.reliability == ReliabilityPolicy.BEST_EFFORT and sensor.depth == 10
+    assert rclpy_profile("sensor", depth=50).depth == 50
+    assert rclpy_profile("latched").durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert rclpy_profile("command").reliability == ReliabilityPolicy.RELIABLE
+    assert set(QOS_SPECS) == {"sensor", "command", "latched", "clock"}
+    with pytest.raises(KeyError, match="unknown QoS profile 'sensors'"):
+        rclpy_profile("sensors")

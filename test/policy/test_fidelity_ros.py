@@ -20,6 +20,7 @@ from std_msgs.msg import Bool, Float32MultiArray
 
 from ascento_core.math3d import quat_from_yaw, quat_rotate, yaw_from_quat
 from ascento_core.observation import observation_labels
+from ascento_core.qos import rclpy_profile
 from ascento_policy.node import COMMAND_QOS, LATCHED_QOS, build_node
 from ascento_policy.settings import load_settings
 
@@ -72,11 +73,13 @@ def test_policy_observation_equals_training_observation(tmp_path):
         assert policy.fingerprint == contract.fingerprint
         recorder = rclpy.create_node("fidelity_recorder")
         deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        # policy/observation and policy/action are published with the BEST_EFFORT sensor profile
+        deep_sensor = rclpy_profile("sensor", depth=1000)
         observations, actions, commands = [], [], []
         recorder.create_subscription(Float32MultiArray, "policy/observation",
-                                     lambda m: observations.append(np.array(m.data)), deep)
+                                     lambda m: observations.append(np.array(m.data)), deep_sensor)
         recorder.create_subscription(Float32MultiArray, "policy/action",
-                                     lambda m: actions.append(np.array(m.data)), deep)
+                                     lambda m: actions.append(np.array(m.data)), deep_sensor)
         recorder.create_subscription(JointState, "joint_commands", lambda m: commands.append(
             m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), deep)
         goal_pub = recorder.create_publisher(PoseStamped, "goal_pose", COMMAND_QOS)

@@ -54,7 +54,8 @@ def test_realtime_loop_serves_period_multiples_and_counts_what_it_skips():
     loop = RealtimeLoop(0.005, lambda deadline, woke: ticks.append(deadline), stats)
     loop.start()
     time.sleep(0.5)  # includes the collector's start-up collection
-    loop.stop()
+    loop.stop(timeout_s=30.0)  # a loaded machine can hold the thread mid-tick for a while
+    assert not loop._thread.is_alive()
     assert len(ticks) >= 2
     assert all(t % (5 * MS) == 0 for t in ticks)
     gaps = np.diff(ticks) // (5 * MS)
