@@ -115,6 +115,11 @@ class SimConfig:
     lockstep_wait_timeout_s: float = field(1.0, "lockstep: wall-clock wait for the period's "
                                            "command before stepping on without it, s",
                                            check=positive)
+    lockstep_resend_after_s: float = field(0.05, "lockstep: re-send the period's last imu + "
+                                           "joint_states sample after this long without the "
+                                           "command (a best-effort sample can be lost, e.g. "
+                                           "while the reader is still discovering the sim), s",
+                                           check=positive)
     lockstep_start_wait_s: float = field(30.0, "lockstep: wall time to wait for a controller "
                                          "(joint_states subscribed, joint_commands "
                                          "published) before the first period, s", check=positive)
@@ -127,6 +132,11 @@ class SimConfig:
     spawn: SpawnConfig = field(SpawnConfig(), "spawn pose; z follows the terrain height")
     pushes: PushConfig = field(PushConfig(), "random base velocity kicks")
     imu: ImuConfig = field(ImuConfig(), "IMU noise, bias, covariances")
+
+    def validate(self):
+        if self.lockstep_resend_after_s >= self.lockstep_wait_timeout_s:
+            return "lockstep_resend_after_s: must be < lockstep_wait_timeout_s"
+        return None
 
 
 def default_config_path() -> Path:

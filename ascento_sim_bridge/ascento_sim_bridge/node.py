@@ -98,6 +98,7 @@ class LoopStats:
 
     periods: int = 0
     lockstep_timeouts: int = 0
+    lockstep_resends: int = 0  # the period's last sample sent again while waiting (see config)
     stale_commands: int = 0  # lockstep: stamped before the period they arrived in
     unexpected_stamps: int = 0  # lockstep: stamped after the awaited period (a broken clock)
     realtime_reanchors: int = 0
@@ -232,6 +233,7 @@ class SimNode(Node):
     def publish_diagnostics(self, now_ns: int) -> None:
         status = self.sim.status()
         status.update({"lockstep_timeouts": self.stats.lockstep_timeouts,
+                       "lockstep_resends": self.stats.lockstep_resends,
                        "stale_commands": self.stats.stale_commands,
                        "unexpected_stamps": self.stats.unexpected_stamps,
                        "realtime_reanchors": self.stats.realtime_reanchors,
@@ -384,13 +386,22 @@ class SimNode(Node):
     def _await_command(self, executor, stamp_ns: int) -> None:
         self._awaited_stamp_ns = stamp_ns
         self._answered = False
-        deadline = time.monotonic() + self.config.lockstep_wait_timeout_s
+        now = time.monotonic()
+        deadline = now + self.config.lockstep_wait_timeout_s
+        resend_at = now + self.config.lockstep_resend_after_s
         while not self._answered:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
+            now = time.monotonic()
+            if now >= deadline:
                 self.stats.lockstep_timeouts += 1
                 break
-            executor.spin_once(timeout_sec=remaining)
+            if now >= resend_at:
+                # The same bytes again (the templates still hold the last sample): a controller
+                # that has it already ignores the repeated stamp; one that lost it answers now.
+                self.stats.lockstep_resends += 1
+                self.imu_pub.publish(self._imu_cdr.to_bytes())
+                self.joint_state_pub.publish(self._joint_cdr.to_bytes())
+                resend_at = now + self.config.lockstep_resend_after_s
+            executor.spin_once(timeout_sec=max(0.0, min(deadline, resend_at) - now))
         # Commands that were queued behind the awaited one must not land in the next period.
 
     def _sleep_until(self, executor, deadline_ns: int) -> None:
@@ -459,6 +470,7 @@ def run_node(config: SimConfig, *, sim: SimRobot | None = None, duration_s: floa
         if node is not None:
             summary = {"periods": node.stats.periods, **node.sim.status(),
                        "lockstep_timeouts": node.stats.lockstep_timeouts,
+                       "lockstep_resends": node.stats.lockstep_resends,
                        "stale_commands": node.stats.stale_commands,
                        **node.stats.pacing_summary()}
             print("ascento_sim summary: " + json.dumps(summary), file=sys.stderr, flush=True)

@@ -9,6 +9,7 @@ sim:
   diagnostics_period_s: 1.0
   command_timeout_s: 0.1        # no valid command for this long -> damping (latched)
   lockstep_wait_timeout_s: 1.0  # wall time to wait for a period's command in lockstep
+  lockstep_resend_after_s: 0.05 # re-send the period's last sample after this long without its command
   lockstep_start_wait_s: 30.0   # wall time to wait for a controller before the first period
   actuator_latency_s: 0.0       # command -> torque delay, whole physics steps
   fixed_base: false

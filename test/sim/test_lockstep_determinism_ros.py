@@ -54,3 +54,54 @@ def test_same_seed_gives_the_same_trajectory_in_lockstep():
     np.testing.assert_array_equal(first[:, 0], np.arange(PERIODS) * 20_000_000)
     np.testing.assert_array_equal(first, again)
     assert not np.allclose(first[:, 1:], other[:, 1:])
+
+
+class LossyClient(ControllerClient):
+    """Loses the first copy of every 10th period-start joint_states sample, as a best-effort
+    topic may (e.g. before the reader has discovered the sim)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.dropped: set[int] = set()
+
+    def _on_joints_raw(self, raw: bytes) -> None:
+        from ascento_core.cdr import stamp_ns_of_raw
+
+        stamp = stamp_ns_of_raw(raw)
+        if stamp % (10 * self.period_ns) == 5 * self.period_ns and stamp not in self.dropped:
+            self.dropped.add(stamp)
+            return
+        super()._on_joints_raw(raw)
+
+
+def answered_readings(client_class, periods: int = 40) -> tuple[np.ndarray, dict, int]:
+    robot = load_robot()
+    rows = []
+    with SimProcess(["clock_mode=lockstep", "seed=5", "pushes.enabled=true",
+                     "pushes.interval_min_s=0.2", "pushes.interval_max_s=0.3"]) as sim:
+        rclpy.init()
+        try:
+            client = client_class(robot, BalanceController(robot), lockstep=True,
+                                  on_answer=lambda reading, command: rows.append(np.concatenate(
+                                      [[reading.stamp_ns], reading.joint_position_rad])))
+            executor = EventsExecutor()
+            executor.add_node(client)
+            assert spin_until(executor, lambda: client.answered >= periods, timeout_s=60,
+                              sim=sim), sim.log()
+            dropped = len(getattr(client, "dropped", ()))
+            client.destroy_node()
+        finally:
+            rclpy.try_shutdown()
+        sim.stop()
+        summary = sim.summary()
+    return np.array(rows[:periods]), summary, dropped
+
+
+def test_a_lost_sample_is_sent_again_and_the_run_stays_the_same():
+    clean, clean_summary, _ = answered_readings(ControllerClient)
+    lossy, summary, dropped = answered_readings(LossyClient)
+    assert dropped >= 3
+    assert summary["lockstep_timeouts"] == 0, summary
+    assert summary["lockstep_resends"] >= dropped, summary
+    np.testing.assert_array_equal(lossy, clean)
+    assert clean_summary["lockstep_timeouts"] == 0
