@@ -172,7 +172,10 @@ class RunConfig:
     max_iterations: int = field(1500, "learning iterations", positive)
     save_interval_s: float = field(180.0, "checkpoint at most this often (and at the end)",
                                    positive)
-    torch_threads: int = field(1, "torch intra-op threads", positive)
+    torch_threads: int = field(1, "torch intra-op threads while collecting (the physics "
+                               "threads run then)", positive)
+    learn_torch_threads: int = field(2, "torch intra-op threads during the PPO update (the "
+                                     "physics threads are idle then)", positive)
 
 
 @dataclass

@@ -214,7 +214,11 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
                 collect_s = time.monotonic() - t0
                 alg.compute_returns(obs)
             t1 = time.monotonic()
-            losses = alg.update()
+            torch.set_num_threads(config.run.learn_torch_threads)
+            try:
+                losses = alg.update()
+            finally:
+                torch.set_num_threads(config.run.torch_threads)
             learn_s = time.monotonic() - t1
             state["iteration"] += 1
             state["env_steps"] += env.num_envs * config.ppo.num_steps_per_env

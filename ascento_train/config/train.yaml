@@ -80,3 +80,4 @@ run:
   max_iterations: 1500
   save_interval_s: 180.0
   torch_threads: 1
+  learn_torch_threads: 2
