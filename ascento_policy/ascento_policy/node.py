@@ -22,12 +22,12 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool, Float32MultiArray, MultiArrayDimension, String
 from std_srvs.srv import Trigger
 
-from ascento_core.cdr import joint_state_template
+from ascento_core.cdr import joint_state_template, stamp_ns_of_raw
 from ascento_core.qos import rclpy_profile
 from ascento_policy.controller import CommandOut, PolicyController
 from ascento_policy.loop_timing import DeadlineSchedule, LoopStats, RealtimeLoop
@@ -88,8 +88,11 @@ class PolicyNode(Node):
         self.fingerprint_pub = self.create_publisher(String, "policy/contract_fingerprint",
                                                      LATCHED_QOS)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(Imu, "imu", self._on_imu, SENSOR_QOS)
-        self.create_subscription(JointState, "joint_states", self._on_joints, SENSOR_QOS)
+        # Raw: in lockstep only period starts are ticked, so the samples in between (4 of 5 at
+        # 250 Hz) are dropped on their stamp, before the 11-18 us of deserialization each.
+        self.create_subscription(Imu, "imu", self._on_imu_raw, SENSOR_QOS, raw=True)
+        self.create_subscription(JointState, "joint_states", self._on_joints_raw, SENSOR_QOS,
+                                 raw=True)
         self.create_subscription(PoseStamped, "goal_pose", self._on_goal, COMMAND_QOS)
         self.create_subscription(Bool, "stair_mode", self._on_stair_mode, LATCHED_QOS)
         self.create_subscription(Bool, "estop", self._on_estop, LATCHED_QOS)
@@ -169,6 +172,20 @@ class PolicyNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     # -- subscriptions --------------------------------------------------------------------------
+    def _between_periods(self, raw: bytes) -> bool:
+        if not self.lockstep:
+            return False
+        stamp_ns = stamp_ns_of_raw(raw)
+        return stamp_ns is not None and stamp_ns % self.period_ns != 0
+
+    def _on_imu_raw(self, raw: bytes) -> None:
+        if not self._between_periods(raw):
+            self._on_imu(deserialize_message(raw, Imu))
+
+    def _on_joints_raw(self, raw: bytes) -> None:
+        if not self._between_periods(raw):
+            self._on_joints(deserialize_message(raw, JointState))
+
     def _on_imu(self, msg: Imu) -> None:
         o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
         has_orientation = msg.orientation_covariance[0] != -1.0
