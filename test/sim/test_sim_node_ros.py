@@ -195,3 +195,21 @@ def test_bad_configuration_fails_at_startup_naming_the_key():
     result = subprocess.run([sys.executable, "-m", "ascento_sim_bridge.node", "--set",
                              "sensor_rate_hz=300"], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2 and "sensor_rate_hz" in result.stderr
+
+
+def test_a_cdr_template_that_differs_from_rclpy_refuses_to_start():
+    from ascento_core.cdr import imu_template, joint_state_template
+    from ascento_sim_bridge.node import check_templates_against_rclpy
+
+    names = list(load_robot().joint_names)
+    imu_msg, joint_msg = Imu(), JointState(name=names)
+    imu_msg.header.frame_id = "imu_link"
+    zeros = np.zeros(9)
+    check_templates_against_rclpy(imu_template("imu_link", zeros, zeros, zeros), imu_msg,
+                                  joint_state_template(names), joint_msg)
+    with pytest.raises(RuntimeError, match="imu template differs"):
+        check_templates_against_rclpy(imu_template("imu", zeros, zeros, zeros), imu_msg,
+                                      joint_state_template(names), joint_msg)
+    with pytest.raises(RuntimeError, match="joint_states template differs"):
+        check_templates_against_rclpy(imu_template("imu_link", zeros, zeros, zeros), imu_msg,
+                                      joint_state_template(names[::-1]), joint_msg)
