@@ -152,6 +152,13 @@ def _nine(values, what: str) -> np.ndarray:
     return array
 
 
+def between_periods(raw: bytes, period_ns: int) -> bool:
+    """Whether a serialized sample's stamp lies strictly between two control-period starts
+    (multiples of ``period_ns``); False when the stamp cannot be read from the bytes."""
+    stamp_ns = stamp_ns_of_raw(raw)
+    return stamp_ns is not None and stamp_ns % period_ns != 0
+
+
 def stamp_ns_of_raw(raw: bytes) -> int | None:
     """The header stamp (ns) of a serialized message that starts with a std_msgs/Header, or
     None when it is not little-endian CDR (then deserialize it)."""

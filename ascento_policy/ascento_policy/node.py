@@ -27,7 +27,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool, Float32MultiArray, MultiArrayDimension, String
 from std_srvs.srv import Trigger
 
-from ascento_core.cdr import joint_state_template, stamp_ns_of_raw
+from ascento_core.cdr import between_periods, joint_state_template
 from ascento_core.qos import rclpy_profile
 from ascento_policy.controller import CommandOut, PolicyController
 from ascento_policy.loop_timing import DeadlineSchedule, LoopStats, RealtimeLoop
@@ -173,10 +173,7 @@ class PolicyNode(Node):
 
     # -- subscriptions --------------------------------------------------------------------------
     def _between_periods(self, raw: bytes) -> bool:
-        if not self.lockstep:
-            return False
-        stamp_ns = stamp_ns_of_raw(raw)
-        return stamp_ns is not None and stamp_ns % self.period_ns != 0
+        return self.lockstep and between_periods(raw, self.period_ns)
 
     def _on_imu_raw(self, raw: bytes) -> None:
         if not self._between_periods(raw):

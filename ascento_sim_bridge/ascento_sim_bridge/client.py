@@ -15,7 +15,7 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu, JointState
 
-from ascento_core.cdr import stamp_ns_of_raw
+from ascento_core.cdr import between_periods
 from ascento_core.joint_command import JointCommand
 from ascento_core.robot import RobotSpec
 from ascento_sim_bridge.controllers import RobotReading
@@ -60,8 +60,7 @@ class ControllerClient(Node):
         return self.lockstep and stamp_ns % self.period_ns != 0
 
     def _wanted(self, raw: bytes) -> bool:
-        stamp_ns = stamp_ns_of_raw(raw)
-        return stamp_ns is None or not self._off_grid(stamp_ns)
+        return not (self.lockstep and between_periods(raw, self.period_ns))
 
     def _on_imu_raw(self, raw: bytes) -> None:
         if self._wanted(raw):

@@ -98,3 +98,14 @@ def test_qos_profiles_are_the_documented_ones():
     assert set(QOS_SPECS) == {"sensor", "command", "latched", "clock"}
     with pytest.raises(KeyError, match="unknown QoS profile 'sensors'"):
         rclpy_profile("sensors")
+
+
+def test_between_periods_reads_the_stamp_from_the_bytes():
+    from ascento_core.cdr import between_periods
+
+    template = joint_state_template(["a"])
+    for stamp_ns, between in ((0, False), (20_000_000, False), (4_000_000, True),
+                              (1_000_020_000_000, False), (1_000_020_000_001, True)):
+        template.set_stamp_ns(stamp_ns)
+        assert between_periods(template.to_bytes(), 20_000_000) is between
+    assert between_periods(b"\x00\x00\x00\x00" + bytes(8), 20_000_000) is False
