@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ascento_core.contract import PolicyContract
+from ascento_core.contract import KNOWN_TERMS, PolicyContract
 from ascento_core.math3d import quat_rotate, yaw_from_quat
 from ascento_core.observation import ActorObservationInputs, assemble, clip_norm, raw_terms
 
@@ -112,7 +112,7 @@ class ObservationBuilder:
         # The 50 Hz path fills one preallocated vector by the contract's slices and scales it once
         # (a fifth of the cost of ``assemble`` on N=1 arrays); ``reference_build`` is the shared
         # training function, and the two are compared at construction: any difference refuses.
-        unknown = [n for n in self.term_names if n not in _FAST_TERMS]
+        unknown = [n for n in self.term_names if n not in KNOWN_TERMS]
         if unknown:
             raise ValueError(f"observation terms {unknown} have no deployment reconstruction")
         self._slices = [(t.name, start, start + t.size) for t, start in
@@ -303,12 +303,6 @@ class ObservationBuilder:
     def reset(self) -> None:
         """Forget the previous joint sample (after a gap, a difference would be meaningless)."""
         self._previous_joints = None
-
-
-# Every term ``build`` fills; ``ascento_core.observation.ACTOR_TERMS`` names the same ones.
-_FAST_TERMS = frozenset({"base_angular_velocity", "projected_gravity", "goal_direction",
-                         "heading_error", "height_command", "stair_mode", "joint_positions",
-                         "joint_velocities", "last_action"})
 
 
 def projected_gravity_single(q) -> np.ndarray:

@@ -54,12 +54,9 @@ class ControllerClient(Node):
         self._msg = JointState()
         self._msg.name = list(robot.joint_names)
 
-    def _off_grid(self, stamp_ns: int) -> bool:
-        # Lockstep answers only period starts: the samples in between are dropped before any
-        # conversion (4 of 5 at 250 Hz sensors, 50 Hz control).
-        return self.lockstep and stamp_ns % self.period_ns != 0
-
     def _wanted(self, raw: bytes) -> bool:
+        # Lockstep answers only period starts: the samples in between (4 of 5 at 250 Hz sensors,
+        # 50 Hz control) are dropped on their stamp before any conversion.
         return not (self.lockstep and between_periods(raw, self.period_ns))
 
     def _on_imu_raw(self, raw: bytes) -> None:
@@ -72,16 +69,12 @@ class ControllerClient(Node):
 
     def _on_imu(self, msg: Imu) -> None:
         stamp_ns = stamp_ns_of(msg.header.stamp)
-        if self._off_grid(stamp_ns):
-            return
         o, w = msg.orientation, msg.angular_velocity
         self._imu = (stamp_ns, np.array([o.w, o.x, o.y, o.z]), np.array([w.x, w.y, w.z]))
         self._maybe_answer()
 
     def _on_joints(self, msg: JointState) -> None:
         stamp_ns = stamp_ns_of(msg.header.stamp)
-        if self._off_grid(stamp_ns):
-            return
         key = tuple(msg.name)
         order = self._order_cache.get(key)
         if order is None:
