@@ -437,8 +437,12 @@ def _ramp(bounds: tuple[float, float], index: int, count: int) -> float:
 
 
 def terrain_for_level(column_kind: str, level: int, num_levels: int = CURRICULUM_NUM_LEVELS,
-                      seed: int = 0) -> Terrain:
-    """The terrain of one curriculum cell; level 0 is the easiest row."""
+                      seed: int = 0, single_step_rows: int | None = None) -> Terrain:
+    """The terrain of one curriculum cell; level 0 is the easiest row.
+
+    On a stairs column the first ``single_step_rows`` rows (default: half, the paper's split)
+    are one step of rising height, the remaining rows flights of steps. More single-step rows
+    make the height increments between rows smaller."""
     if column_kind not in set(CURRICULUM_COLUMNS):
         raise TerrainError(f"curriculum column '{column_kind}' unknown; "
                            f"known: {sorted(set(CURRICULUM_COLUMNS))}")
@@ -450,7 +454,12 @@ def terrain_for_level(column_kind: str, level: int, num_levels: int = CURRICULUM
         raise TerrainError(f"level must be an integer in [0, {num_levels - 1}], got {level!r}")
     level, num_levels = int(level), int(num_levels)
     if column_kind == "stairs":
-        single_rows = num_levels // 2
+        single_rows = num_levels // 2 if single_step_rows is None else single_step_rows
+        if isinstance(single_rows, bool) or not isinstance(single_rows, (int, np.integer)) \
+                or not 1 <= single_rows <= num_levels:
+            raise TerrainError(f"single_step_rows must be an integer in [1, {num_levels}], "
+                               f"got {single_step_rows!r}")
+        single_rows = int(single_rows)
         if level < single_rows:
             return make_terrain("step", seed,
                                 height_m=_ramp(STEP_HEIGHT_RAMP_M, level, single_rows))

@@ -65,6 +65,13 @@ class TerrainConfig:
                                         _non_negative_list)
     height_grid_resolution_m: float = field(0.02, "resolution of the cached terrain height "
                                             "map used for scans and base height", positive)
+    stairs_single_step_rows: int = field(0, "rows of a stairs column that are one step (the "
+                                         "rest are flights); 0 = half the rows, the paper's "
+                                         "split; more rows = finer height increments",
+                                         non_negative)
+    column_env_weights: list[float] = field([], "share of the envs per column (same length as "
+                                            "columns, normalised); [] = spread evenly (paper)",
+                                            _non_negative_list)
 
 
 @dataclass
@@ -86,6 +93,10 @@ class TaskConfig:
                                  positive)
     goal_beyond_top_edge_m: list[float] = field([0.3, 0.8], "stairs: goal this far beyond the "
                                                 "top edge", _positive_range_pair)
+    stair_mode_on_other_terrains_fraction: float = field(
+        0.0, "fraction of the episodes on non-stairs tiles whose stair mode is 1 (0 = the "
+        "paper: 1 on the stairs columns only), so that stair mode left on over other terrain "
+        "is in the training distribution", in_range(0, 1))
     max_tilt_rad: float = field(1.05, "terminate when the base tilts more than this", positive)
     min_base_height_m: float = field(0.15, "terminate when the base origin is lower than this "
                                      "above the terrain", positive)
@@ -239,6 +250,14 @@ def check_against_robot(config: TrainConfig) -> None:
                               f"{sorted(known)}")
     if not config.terrain.columns:
         raise ConfigError("terrain.columns: needs at least one terrain kind")
+    weights = config.terrain.column_env_weights
+    if weights and (len(weights) != len(config.terrain.columns) or sum(weights) <= 0):
+        raise ConfigError(f"terrain.column_env_weights: needs one weight >= 0 per column "
+                          f"({len(config.terrain.columns)}) with a positive sum, got {weights}")
+    rows = config.terrain.stairs_single_step_rows
+    if rows > config.terrain.num_levels:
+        raise ConfigError(f"terrain.stairs_single_step_rows: {rows} must be 0 or in "
+                          f"[1, terrain.num_levels = {config.terrain.num_levels}]")
     if config.terrain.start_level_max >= config.terrain.num_levels:
         raise ConfigError(f"terrain.start_level_max: {config.terrain.start_level_max} must be < "
                           f"terrain.num_levels {config.terrain.num_levels}")

@@ -9,15 +9,17 @@ class Curriculum:
     that succeeds at the top level moves to a random level (against forgetting)."""
 
     def __init__(self, num_envs: int, num_columns: int, num_levels: int, start_level_max: int,
-                 promote_m: float, demote_m: float, rng: np.random.Generator):
+                 promote_m: float, demote_m: float, rng: np.random.Generator,
+                 column_weights: list[float] | None = None):
         self.num_levels = int(num_levels)
         self.promote_m = float(promote_m)
         self.demote_m = float(demote_m)
         self.rng = rng
-        # Spread evenly over the columns (paper: equally distributed among terrain types).
-        self.columns = np.arange(num_envs) % num_columns
+        self.start_level_max = int(start_level_max)
+        self.columns = column_assignment(num_envs, num_columns, column_weights)
         self.levels = rng.integers(0, start_level_max + 1, size=num_envs)
         self.randomized_at_top = 0
+        self.reassigned_on_load = 0
 
     def update(self, env_ids: np.ndarray, final_distance_m: np.ndarray) -> None:
         env_ids = np.asarray(env_ids, dtype=np.int64)
@@ -48,5 +50,31 @@ class Curriculum:
         levels = np.asarray(state["levels"], dtype=np.int64)
         if levels.shape != self.levels.shape:
             return  # different env count: keep fresh levels (logged by the caller)
-        self.levels = np.minimum(levels, self.num_levels - 1)
+        levels = np.minimum(levels, self.num_levels - 1)
+        # An env whose column changed (other column weights) starts its new column afresh:
+        # a level earned on a slope says nothing about a step.
+        saved_columns = np.asarray(state.get("columns", self.columns), dtype=np.int64)
+        moved = saved_columns != self.columns
+        self.reassigned_on_load = int(moved.sum())
+        levels[moved] = self.rng.integers(0, self.start_level_max + 1, size=int(moved.sum()))
+        self.levels = levels
         self.randomized_at_top = int(state.get("randomized_at_top", 0))
+
+
+def column_assignment(num_envs: int, num_columns: int,
+                      weights: list[float] | None = None) -> np.ndarray:
+    """Column of each env. Without weights, env i is on column i % num_columns (paper: spread
+    evenly); with weights, each column gets its share (largest remainders), interleaved so that
+    any prefix of the envs is spread like the whole."""
+    if not weights:
+        return np.arange(num_envs) % num_columns
+    w = np.asarray(weights, dtype=np.float64)
+    if w.shape != (num_columns,) or np.any(w < 0) or w.sum() <= 0:
+        raise ValueError(f"column weights {weights} do not fit {num_columns} columns")
+    share = w / w.sum() * num_envs
+    counts = np.floor(share).astype(np.int64)
+    counts[np.argsort(-(share - counts), kind="stable")[:num_envs - counts.sum()]] += 1
+    # Interleave: env order by the fractional position of each column's k-th member.
+    keys = np.concatenate([(np.arange(n) + 0.5) / n for n in counts if n])
+    cols = np.concatenate([np.full(n, c) for c, n in enumerate(counts) if n])
+    return cols[np.argsort(keys, kind="stable")]

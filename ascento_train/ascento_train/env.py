@@ -151,10 +151,12 @@ class AscentoStairEnv:
         self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long)
         self.tiles = tiles or TileGrid(config.terrain.columns, config.terrain.num_levels,
                                        config.terrain.stairs_kinds, seed,
-                                       config.terrain.height_grid_resolution_m)
+                                       config.terrain.height_grid_resolution_m,
+                                       config.terrain.stairs_single_step_rows)
         self.curriculum = Curriculum(self.num_envs, self.tiles.num_columns, self.tiles.num_levels,
                                      config.terrain.start_level_max, config.task.success_radius_m,
-                                     config.task.demote_radius_m, self.rng)
+                                     config.task.demote_radius_m, self.rng,
+                                     config.terrain.column_env_weights or None)
         tile_ids = self.tiles.index(self.curriculum.columns, self.curriculum.levels)
         self.physics = backend or MujocoRolloutBackend(self.tiles.models, tile_ids,
                                                        config.sim.physics_threads)
@@ -233,6 +235,9 @@ class AscentoStairEnv:
         self.goal_z[env_ids] = self.tiles.heights.lookup(tile_ids, goal_xy[:, 0], goal_xy[:, 1])
         self.height_command[env_ids] = rng.uniform(*self.robot.height_command_range_m, size=k)
         stairs = self.tiles.stairs[tile_ids].astype(np.float64)
+        fraction = cfg.task.stair_mode_on_other_terrains_fraction if self.training else 0.0
+        if fraction > 0.0:
+            stairs = np.where(rng.random(k) < fraction, 1.0, stairs)
         self.stair_mode[env_ids] = 0.0 if cfg.ablation.no_bool else stairs
         if self.stair_mode_override is not None:
             self.stair_mode[env_ids] = self.stair_mode_override

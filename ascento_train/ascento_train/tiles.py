@@ -22,10 +22,13 @@ def known_terrain_kinds() -> set[str]:
     return set(getattr(terrain_module, "CURRICULUM_COLUMNS", ())) | {"flat"}
 
 
-def tile_terrain(kind: str, level: int, num_levels: int, seed: int) -> Terrain:
+def tile_terrain(kind: str, level: int, num_levels: int, seed: int,
+                 stairs_single_step_rows: int = 0) -> Terrain:
+    """``stairs_single_step_rows`` 0 = the terrain module's default split (half the rows)."""
     if kind == "flat":
         return terrain_module.make_terrain("flat", seed)
-    return terrain_module.terrain_for_level(kind, level, max(num_levels, 2), seed)
+    return terrain_module.terrain_for_level(kind, level, max(num_levels, 2), seed,
+                                            single_step_rows=stairs_single_step_rows or None)
 
 
 @dataclass
@@ -70,14 +73,15 @@ class TileGrid:
     """All curriculum cells: ``index(column, level)`` -> tile, model and height grid."""
 
     def __init__(self, columns: list[str], num_levels: int, stairs_kinds: list[str], seed: int,
-                 height_resolution_m: float):
+                 height_resolution_m: float, stairs_single_step_rows: int = 0):
         self.columns = list(columns)
         self.num_columns = len(columns)
         self.num_levels = int(num_levels)
         self.tiles: list[Tile] = []
         for c, kind in enumerate(columns):
             for level in range(num_levels):
-                terrain = tile_terrain(kind, level, num_levels, seed * 1000 + c * 100 + level)
+                terrain = tile_terrain(kind, level, num_levels, seed * 1000 + c * 100 + level,
+                                       stairs_single_step_rows)
                 stairs = bool(terrain.stairs) or kind in stairs_kinds
                 self.tiles.append(Tile(c, level, kind, terrain, stairs))
         self.models = [build_training_spec(t.terrain).compile() for t in self.tiles]

@@ -154,6 +154,10 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
         check_resume_compatible(checkpoint, env, resume)
         alg.load(checkpoint, None, strict=True)
         env.curriculum.load_state_dict(checkpoint["curriculum"])
+        if env.curriculum.reassigned_on_load:
+            print(f"[train] column weights differ from the checkpoint's: "
+                  f"{env.curriculum.reassigned_on_load} envs moved to another column and "
+                  f"restart at its easiest levels", flush=True)
         env.pos_bias_switch.load_state_dict(checkpoint["pos_bias"])
         state = {"iteration": int(checkpoint["iter"]), "env_steps": int(checkpoint["env_steps"]),
                  "wall_time_s": float(checkpoint["wall_time_s"])}

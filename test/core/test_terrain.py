@@ -298,6 +298,20 @@ def test_curriculum_stairs_column_single_steps_then_flights():
     assert all(t.params["num_steps"] == STAIRS_NUM_STEPS == 5 for t in cells[6:])
 
 
+def test_curriculum_stairs_column_with_more_single_step_rows_has_finer_heights():
+    cells = [terrain_for_level("stairs", level, 12, seed=1, single_step_rows=8)
+             for level in range(12)]
+    assert [t.kind for t in cells] == ["step"] * 8 + ["stairs"] * 4
+    step_heights = [t.params["height_m"] for t in cells[:8]]
+    np.testing.assert_allclose(step_heights, np.linspace(0.05, 0.30, 8))
+    assert np.max(np.diff(step_heights)) < 0.05 - 1e-9
+    risers = [t.params["riser_m"] for t in cells[8:]]
+    assert np.all(np.diff(risers) > 0)
+    for bad in (0, 13, 2.5, True):
+        with pytest.raises(TerrainError, match="single_step_rows"):
+            terrain_for_level("stairs", 0, 12, single_step_rows=bad)
+
+
 @pytest.mark.parametrize("column, key, last", [
     ("slope", "angle_deg", 8.5), ("pyramid", "angle_deg", 8.5),
     ("rough_pyramid", "angle_deg", 8.5), ("rough_pyramid", "noise_m", 0.05),

@@ -17,6 +17,13 @@ from conftest import small_config
     ({"sim": {"control_period_s": 0.025, "physics_timestep_s": 0.002}}, "sim.control_period_s"),
     ({"ppo": {"num_envz": 4}}, "ppo.num_envz"),
     ({"rewards": {"position": "ten"}}, "rewards.position"),
+    ({"terrain": {"column_env_weights": [1.0]}}, "terrain.column_env_weights"),
+    ({"terrain": {"column_env_weights": [0.0, 0.0]}}, "terrain.column_env_weights"),
+    ({"terrain": {"column_env_weights": [1.0, -1.0]}}, "terrain.column_env_weights"),
+    ({"terrain": {"stairs_single_step_rows": 3, "num_levels": 2}},
+     "terrain.stairs_single_step_rows"),
+    ({"task": {"stair_mode_on_other_terrains_fraction": 1.5}},
+     "task.stair_mode_on_other_terrains_fraction"),
 ])
 def test_bad_config_names_the_key(overrides, key):
     with pytest.raises(ConfigError) as error:

@@ -1,5 +1,6 @@
 """Curriculum: promotion within 20 cm, demotion beyond 50 cm, random level at the top."""
 import numpy as np
+import pytest
 
 from ascento_train.curriculum import Curriculum
 
@@ -31,3 +32,31 @@ def test_top_level_success_moves_to_a_random_level():
     c.levels[:] = 11
     c.update(np.arange(400), np.full(400, 0.3))  # neither success nor failure: stays
     assert (c.levels == 11).all()
+
+
+def test_column_weights_give_each_column_its_share_interleaved():
+    from ascento_train.curriculum import column_assignment
+    cols = column_assignment(512, 6, [2, 2, 1, 1, 1, 1])
+    assert np.bincount(cols, minlength=6).tolist() == [128, 128, 64, 64, 64, 64]
+    # any prefix is spread like the whole (no block of one column first)
+    assert np.bincount(cols[:64], minlength=6).tolist() == [16, 16, 8, 8, 8, 8]
+    odd = column_assignment(7, 3, [1, 1, 1])
+    assert sorted(np.bincount(odd).tolist()) == [2, 2, 3]
+    assert column_assignment(6, 3, []).tolist() == [0, 1, 2, 0, 1, 2]
+    for bad in ([1, 1], [0, 0, 0], [-1, 1, 1]):
+        with pytest.raises(ValueError, match="column weights"):
+            column_assignment(6, 3, bad)
+
+
+def test_loading_levels_saved_with_other_columns_restarts_the_moved_envs():
+    saved = make()
+    saved.levels[:] = [4, 5, 6, 7, 8, 9]
+    weighted = Curriculum(6, 3, 12, 0, 0.2, 0.5, np.random.default_rng(0), [2, 1, 1])
+    weighted.load_state_dict(saved.state_dict())
+    same = weighted.columns == saved.columns
+    assert weighted.reassigned_on_load == int((~same).sum()) > 0
+    assert (weighted.levels[same] == saved.levels[same]).all()
+    assert (weighted.levels[~same] == 0).all()
+    plain = make()
+    plain.load_state_dict(saved.state_dict())
+    assert plain.reassigned_on_load == 0 and plain.levels.tolist() == [4, 5, 6, 7, 8, 9]

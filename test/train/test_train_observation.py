@@ -78,6 +78,19 @@ def test_no_bool_and_no_privileged_ablations():
     np.testing.assert_array_equal(stairs_env.stair_mode, on_stairs.astype(float))
 
 
+def test_stair_mode_on_other_terrains_fraction_sets_it_on_non_stairs_tiles_in_training_only():
+    cfg = noise_free(task={"stair_mode_on_other_terrains_fraction": 0.5},
+                     ppo={"num_envs": 400})
+    env = AscentoStairEnv(cfg)
+    on_stairs = env.tiles.stairs[env.tile_ids]
+    assert (env.stair_mode[on_stairs] == 1.0).all()
+    share = env.stair_mode[~on_stairs].mean()
+    assert 0.35 < share < 0.65, share
+    evaluation = AscentoStairEnv(cfg, training=False)
+    np.testing.assert_array_equal(evaluation.stair_mode,
+                                  evaluation.tiles.stairs[evaluation.tile_ids].astype(float))
+
+
 def test_env_observation_over_steps_equals_a_plain_loop():
     """Regression: the env once set prev_joint_pos to the current positions before building the
     observation, so every joint velocity the actor saw in training was 0 while the robot (and

@@ -1,0 +1,12 @@
+# Third phase of the shipped run (resumed from ascento_stairs_v2, on top of
+# phase2_low_entropy.yaml). The stairs columns had stalled at single steps of 5-10 cm for 1400
+# iterations while the other columns were at 94-100 %: the 10 -> 15 cm jump between two stairs
+# rows is the barrier (a 10 cm step is the wheel radius and can be rolled; 15 cm cannot).
+terrain:
+  # 8 single-step rows instead of 6: 5, 8.6, 12.1, 15.7, 19.3, 22.9, 26.4, 30 cm, then 4 flights.
+  stairs_single_step_rows: 8
+  # Half of the envs on the two stairs columns (paper: spread evenly).
+  column_env_weights: [2.0, 2.0, 1.0, 1.0, 1.0, 1.0]
+task:
+  # Stair mode left on over other terrain is a command a person will give; train it.
+  stair_mode_on_other_terrains_fraction: 0.2
