@@ -14,6 +14,8 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <!-- MP4 rendering only (--render x.mp4); the venv uses the imageio-ffmpeg wheel instead -->
+  <exec_depend>ffmpeg</exec_depend>
   <exec_depend>ascento_core</exec_depend>
   <exec_depend>ascento_models</exec_depend>
   <test_depend>python3-pytest</test_depend>

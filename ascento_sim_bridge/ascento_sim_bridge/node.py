@@ -431,7 +431,8 @@ def build_arg_parser(parser: argparse.ArgumentParser | None = None) -> argparse.
                         help="stop after S seconds of sim time (default: run until stopped)")
     parser.add_argument("--render", default=None, metavar="FILE",
                         help="write frames of the tracking camera: .png (contact sheet), .gif, "
-                        ".mp4 (needs ffmpeg); headless (MUJOCO_GL=egl, else osmesa)")
+                        ".mp4 (H.264 via ffmpeg: PATH or the imageio-ffmpeg wheel); headless "
+                        "(MUJOCO_GL=egl, else osmesa)")
     parser.add_argument("--render-fps", type=float, default=25.0, metavar="HZ",
                         help="frames per second of sim time for --render (default 25)")
     parser.add_argument("--viewer", action="store_true",

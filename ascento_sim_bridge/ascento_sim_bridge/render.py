@@ -2,8 +2,9 @@
 
 MuJoCo picks its OpenGL backend from ``MUJOCO_GL`` when it first loads its renderer, so the
 backend is chosen before (``probe_gl_backend`` tries each in a child process); here EGL works and
-OSMesa is not installed. MP4 needs an ``ffmpeg`` executable on PATH (none here); GIF and PNG need
-only Pillow.
+OSMesa is not installed. MP4 (H.264) is encoded by an ``ffmpeg`` executable: the one on PATH
+(apt's, on the robot computer) or else the static build of the pinned ``imageio-ffmpeg`` wheel;
+GIF and PNG need only Pillow.
 """
 from __future__ import annotations
 
@@ -11,7 +12,6 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -47,14 +47,50 @@ def probe_gl_backend() -> str:
     raise RenderError("no MuJoCo GL backend renders here; tried " + "; ".join(tried))
 
 
+def ffmpeg_executable() -> str | None:
+    """``ffmpeg`` on PATH, else the pinned imageio-ffmpeg wheel's static build, else None."""
+    found = shutil.which("ffmpeg")
+    if found:
+        return found
+    try:
+        import imageio_ffmpeg
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError):
+        return None
+
+
 def check_output_path(path: str | Path) -> Path:
     path = Path(path)
     if path.suffix.lower() not in FORMATS:
         raise RenderError(f"render output {path}: use one of {list(FORMATS)}")
-    if path.suffix.lower() == ".mp4" and shutil.which("ffmpeg") is None:
-        raise RenderError(f"render output {path}: MP4 needs ffmpeg on PATH (not found); "
-                          f"write a .gif or .png instead")
+    if path.suffix.lower() == ".mp4" and ffmpeg_executable() is None:
+        raise RenderError(f"render output {path}: MP4 needs ffmpeg (not on PATH, and the "
+                          f"imageio-ffmpeg package is not installed); write a .gif or .png "
+                          f"instead")
     return path
+
+
+def write_mp4(frames: list[np.ndarray], path: Path, fps: float) -> None:
+    """H.264 (yuv420p, plays everywhere) from RGB frames, piped raw into ffmpeg."""
+    height, width, _ = frames[0].shape
+    # yuv420p needs even sizes: pad with the last row/column rather than rescale.
+    pad_h, pad_w = height % 2, width % 2
+    command = [ffmpeg_executable(), "-y", "-loglevel", "error", "-f", "rawvideo",
+               "-pix_fmt", "rgb24", "-s", f"{width + pad_w}x{height + pad_h}",
+               "-framerate", f"{fps:g}", "-i", "-", "-an", "-c:v", "libx264",
+               "-pix_fmt", "yuv420p", "-movflags", "+faststart", str(path)]
+    process = subprocess.Popen(command, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        for frame in frames:
+            if pad_h or pad_w:
+                frame = np.pad(frame, ((0, pad_h), (0, pad_w), (0, 0)), mode="edge")
+            process.stdin.write(np.ascontiguousarray(frame, dtype=np.uint8).tobytes())
+        process.stdin.close()
+    except BrokenPipeError:
+        pass  # ffmpeg stopped early: its exit code and stderr say why
+    stderr = process.stderr.read().decode(errors="replace")
+    if process.wait() != 0:
+        raise RenderError(f"ffmpeg failed writing {path}: {stderr.strip()}")
 
 
 class FrameRecorder:
@@ -102,12 +138,7 @@ class FrameRecorder:
             images[0].save(self.output, save_all=True, append_images=images[1:],
                            duration=int(1000 / self.fps), loop=0)
         else:
-            with tempfile.TemporaryDirectory() as folder:
-                for index, frame in enumerate(self.frames):
-                    Image.fromarray(frame).save(Path(folder) / f"frame_{index:05d}.png")
-                subprocess.run(["ffmpeg", "-y", "-loglevel", "error", "-framerate", str(self.fps),
-                                "-i", str(Path(folder) / "frame_%05d.png"), "-pix_fmt", "yuv420p",
-                                str(self.output)], check=True)
+            write_mp4(self.frames, self.output, self.fps)
         return self.output
 
     def contact_sheet(self) -> np.ndarray:
