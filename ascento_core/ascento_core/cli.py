@@ -6,6 +6,9 @@ without editing this file:
 - group ``ascento.commands``: ``NAME = module:add_parser``; ``add_parser(subparsers)`` adds one
   subparser named NAME and sets ``func`` (called with the parsed args, returns an exit code);
 - group ``ascento.benchmarks``: the same, reached as ``ascento bench NAME``.
+
+Only the plugin a command line names is imported (``ascento sim`` must not pay for torch, which
+the training plugins import); ``ascento --help`` and unknown names load them all.
 """
 from __future__ import annotations
 
@@ -15,11 +18,16 @@ import traceback
 from importlib.metadata import entry_points
 
 
-def _load_group(group: str, subparsers: argparse._SubParsersAction) -> list[str]:
-    """Add every plugin of ``group``. A plugin that fails to load does not take the other tools
-    down: its subcommand stays listed as unavailable and, when run, prints why and fails."""
+def _load_group(group: str, subparsers: argparse._SubParsersAction,
+                only: str | None = None) -> list[str]:
+    """Add the plugins of ``group`` (only the one named ``only``, if it is one of them). A plugin
+    that fails to load does not take the other tools down: its subcommand stays listed as
+    unavailable and, when run, prints why and fails."""
     names = []
-    for ep in sorted(entry_points(group=group), key=lambda e: e.name):
+    plugins = sorted(entry_points(group=group), key=lambda e: e.name)
+    if only is not None and any(ep.name == only for ep in plugins):
+        plugins = [ep for ep in plugins if ep.name == only]
+    for ep in plugins:
         try:
             add_parser = ep.load()
             add_parser(subparsers)
@@ -37,7 +45,21 @@ def _report_broken(ep, failure: str) -> int:
     return 1
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _named_words(argv: list[str]) -> list[str]:
+    """The leading words of a command line (before its first option)."""
+    words = []
+    for word in argv:
+        if word.startswith("-"):
+            break
+        words.append(word)
+    return words
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The whole front door; with ``argv``, only the plugin it names is imported."""
+    words = _named_words(list(argv)) if argv is not None else []
+    command = words[0] if words else None
+    benchmark = words[1] if command == "bench" and len(words) > 1 else None
     parser = argparse.ArgumentParser(
         prog="ascento",
         description="ascento-stack tools: simulated robot, training, evaluation, benchmarks, "
@@ -49,14 +71,17 @@ def build_parser() -> argparse.ArgumentParser:
         description="Benchmarks. Each prints its figures; --json prints one JSON object.",
     )
     bench_sub = bench.add_subparsers(dest="benchmark", metavar="BENCHMARK")
-    _load_group("ascento.benchmarks", bench_sub)
+    if command in (None, "bench"):
+        _load_group("ascento.benchmarks", bench_sub, only=benchmark)
     bench.set_defaults(func=lambda args: (bench.print_help(), 2)[1])
-    _load_group("ascento.commands", sub)
+    if command != "bench":
+        _load_group("ascento.commands", sub, only=command)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

@@ -15,6 +15,7 @@ import copy
 import json
 import os
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -533,9 +534,18 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         import mujoco.viewer
 
+        before = set(threading.enumerate())
         viewer = mujoco.viewer.launch_passive(sim.model, sim.data)
+        viewer_threads = [t for t in threading.enumerate() if t not in before]
         hooks.append(lambda _sim: viewer.sync())
-        finishers.append(viewer.close)
+
+        def close_viewer():
+            # close() only asks the viewer's thread to stop; exiting before that thread has
+            # destroyed its window races GLFW's atexit terminate: a segfault (seen under Xvfb).
+            viewer.close()
+            for thread in viewer_threads:
+                thread.join(timeout=5.0)
+        finishers.append(close_viewer)
 
     def frame_hook(current):
         for hook in hooks:

@@ -29,3 +29,17 @@ def test_broken_plugin_is_listed_and_fails_loudly(monkeypatch, capsys):
 def test_no_command_prints_help_and_fails(capsys):
     assert cli.main([]) == 2
     assert "usage: ascento" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, torch_expected", [
+    (["sim", "--help"], False), (["bench", "sim", "--help"], False),
+    (["policy", "--help"], False), (["train", "--help"], True)])
+def test_a_command_imports_only_its_own_plugin(argv, torch_expected):
+    # The sim and the policy node must not pay torch's import (about 1 s and 200 MB) because
+    # the training plugins are installed beside them.
+    probe = ("import sys\nfrom ascento_core import cli\ntry:\n    cli.main(sys.argv[1:])\n"
+             "except SystemExit:\n    pass\nprint('TORCH', 'torch' in sys.modules)")
+    result = subprocess.run([sys.executable, "-c", probe, *argv], capture_output=True, text=True,
+                            timeout=120)
+    assert "usage: ascento" in result.stdout, result.stderr
+    assert f"TORCH {torch_expected}" in result.stdout

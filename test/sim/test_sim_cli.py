@@ -71,3 +71,59 @@ def test_bench_sim_prints_one_json_object_with_the_figures():
     assert figures["lockstep_rtf"] > 1.0
     assert figures["lockstep_timeouts"] == 0
     assert 0.0 <= abs(figures["realtime_period_error_ms_p99"]) < 1000.0
+
+
+def _start_xvfb():
+    import shutil
+    import time
+
+    if shutil.which("Xvfb") is None:
+        pytest.skip("no Xvfb here (Debian: apt install xvfb): the interactive viewer needs an X "
+                    "display")
+    for number in range(140, 160):
+        if os.path.exists(f"/tmp/.X11-unix/X{number}") or os.path.exists(f"/tmp/.X{number}-lock"):
+            continue
+        server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "1024x768x24",
+                                   "-nolisten", "tcp"], stdout=subprocess.DEVNULL,
+                                  stderr=subprocess.DEVNULL)
+        for _ in range(100):
+            if os.path.exists(f"/tmp/.X11-unix/X{number}"):
+                return server, f":{number}"
+            if server.poll() is not None:
+                break
+            time.sleep(0.05)
+        server.kill()
+    pytest.skip("Xvfb did not start")
+
+
+@pytest.mark.timeout(180)
+def test_interactive_viewer_opens_draws_the_robot_and_closes_cleanly(tmp_path):
+    from ascento_sim_bridge.render import ffmpeg_executable
+
+    server, display = _start_xvfb()
+    try:
+        env = {**os.environ, "DISPLAY": display}
+        env.pop("MUJOCO_GL", None)  # the viewer opens its own GLFW window
+        sim = subprocess.Popen([sys.executable, "-m", "ascento_sim_bridge.node", "--duration",
+                                "6", "--viewer"], env=env, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+        shot = tmp_path / "screen.png"
+        import time
+        deadline = time.monotonic() + 60
+        picture = None
+        while time.monotonic() < deadline and sim.poll() is None:
+            time.sleep(1.0)
+            grab = subprocess.run([ffmpeg_executable(), "-loglevel", "error", "-y", "-f",
+                                   "x11grab", "-video_size", "1024x768", "-i", display,
+                                   "-frames:v", "1", str(shot)], capture_output=True, timeout=30)
+            if grab.returncode == 0:
+                from PIL import Image
+                picture = np.asarray(Image.open(shot).convert("RGB"))
+                if picture.std() > 20:  # the window with its scene, not the empty root window
+                    break
+        _, stderr = sim.communicate(timeout=60)
+        assert sim.returncode == 0, stderr[-3000:]
+        assert picture is not None and picture.std() > 20, "the viewer window never appeared"
+    finally:
+        server.kill()
+        server.wait()
