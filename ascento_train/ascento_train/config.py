@@ -165,6 +165,10 @@ class PPOConfig:
     critic_hidden_dims: list[int] = field([256, 128, 64], "critic MLP")
     activation: str = field("elu", "MLP activation", one_of("elu", "relu", "tanh"))
     init_noise_std: float = field(0.5, "initial action std", positive)
+    min_action_std: float = field(0.0, "lower bound of each action's std while sampling (0 = "
+                                  "none, rsl_rl's default): a std that collapses on one action "
+                                  "kills its exploration and makes the KL-adaptive learning rate "
+                                  "fall to its floor for the whole network", non_negative)
     learning_rate: float = field(1e-3, "Adam learning rate (adaptive schedule)", positive)
     num_learning_epochs: int = field(5, "PPO epochs per iteration", positive)
     num_mini_batches: int = field(4, "PPO mini-batches", positive)

@@ -43,7 +43,9 @@ def rsl_rl_config(config: TrainConfig) -> dict:
             "class_name": "rsl_rl.models:MLPModel", "hidden_dims": list(p.actor_hidden_dims),
             "activation": p.activation, "obs_normalization": True,
             "distribution_cfg": {"class_name": "rsl_rl.modules:GaussianDistribution",
-                                 "init_std": p.init_noise_std, "std_type": "scalar"},
+                                 "init_std": p.init_noise_std, "std_type": "scalar",
+                                 # rsl_rl clamps the learned std into this range when sampling
+                                 "std_range": [max(p.min_action_std, 1e-6), 1e6]},
         },
         "critic": {
             "class_name": "rsl_rl.models:MLPModel", "hidden_dims": list(p.critic_hidden_dims),
@@ -61,6 +63,17 @@ def build_algorithm(env, config: TrainConfig):
     from rsl_rl.algorithms import PPO
 
     return PPO.construct_algorithm(env.get_observations(), env, rsl_rl_config(config), "cpu")
+
+
+def effective_action_std(alg, config: TrainConfig) -> np.ndarray:
+    """The std the actor samples with, per action (the learned parameter, clamped from below
+    by ``ppo.min_action_std``)."""
+    param = alg.get_policy().distribution.std_param.detach().numpy()
+    return np.maximum(param, max(config.ppo.min_action_std, 1e-6))
+
+
+def _rounded(values) -> list[float]:
+    return [round(float(v), 3) for v in values]
 
 
 def git_commit() -> str:
@@ -166,6 +179,10 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
         env.reset()
         print(f"[train] resumed {resume} at iteration {state['iteration']} "
               f"({state['env_steps']} env steps, {state['wall_time_s']:.0f} s)", flush=True)
+        print(f"[train] action std per joint {env.robot.joint_names}: learned "
+              f"{_rounded(alg.get_policy().distribution.std_param.detach().numpy())}"
+              f", sampled with {_rounded(effective_action_std(alg, config))} "
+              f"(ppo.min_action_std {config.ppo.min_action_std})", flush=True)
     state["git_commit"] = commit
     env.randomize_episode_progress()
     # Iterations are counted from 0 over the whole run, so a resumed run stops where the
@@ -237,7 +254,7 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
             pos_sum = float(np.mean(stats.sums.get("position", [0.0]) or [0.0]))
             falls = float(np.mean(stats.falls)) if stats.falls else float("nan")
             length_s = float(np.mean(stats.lengths)) if stats.lengths else float("nan")
-            std = float(alg.get_policy().distribution.std_param.detach().mean())
+            std = float(effective_action_std(alg, config).mean())
             row = [state["iteration"], state["env_steps"], round(state["wall_time_s"], 2),
                    rewards_sum / config.ppo.num_steps_per_env, pos_sum, falls, length_s,
                    int(env.pos_bias_switch.active), std, losses.get("value", losses.get("value_function", float("nan"))),

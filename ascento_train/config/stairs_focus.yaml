@@ -10,3 +10,9 @@ terrain:
 task:
   # Stair mode left on over other terrain is a command a person will give; train it.
   stair_mode_on_other_terrains_fraction: 0.2
+ppo:
+  # By iteration 2877 the learned std of one action had collapsed to 0.004-0.006 (another to
+  # 0.03): the KL of any update step was then dominated by that action and the adaptive learning
+  # rate sat at rsl_rl's floor of 1e-5 (41 % of the iterations since the resume, median 1.5e-5):
+  # learning had stopped, which is the stairs plateau. A floor on the sampling std fixes both.
+  min_action_std: 0.15

@@ -44,3 +44,19 @@ def test_exploded_physics_resets_that_env_and_counts_it():
     assert np.isfinite(env.physics.qpos).all()
     obs, rew, done, _ = env.step(torch.zeros(8, 6))
     assert torch.isfinite(obs["policy"]).all()
+
+
+def test_min_action_std_bounds_the_sampling_std_of_every_action():
+    from ascento_train.train import build_algorithm, effective_action_std
+
+    config = small_config(ppo={"min_action_std": 0.2})
+    env = AscentoStairEnv(config)
+    alg = build_algorithm(env, config)
+    with torch.no_grad():
+        alg.get_policy().distribution.std_param.copy_(torch.tensor([0.01, 0.5, 0.2, 0.0, 0.3,
+                                                                    0.05]))
+    np.testing.assert_allclose(effective_action_std(alg, config), [0.2, 0.5, 0.2, 0.2, 0.3, 0.2])
+    obs = env.get_observations()
+    actions = torch.stack([alg.act(obs) for _ in range(400)])  # (400, envs, 6)
+    spread = (actions - actions.mean(0)).reshape(-1, 6).std(0).numpy()
+    np.testing.assert_allclose(spread, [0.2, 0.5, 0.2, 0.2, 0.3, 0.2], rtol=0.1)
