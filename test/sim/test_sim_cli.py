@@ -8,15 +8,20 @@ import numpy as np
 import pytest
 
 
-def test_headless_render_writes_a_png_contact_sheet(tmp_path):
-    from PIL import Image
-
-    out = tmp_path / "frames.png"
+def _render_headless(out):
+    """0.4 s of the sim node at 10 frames per second into ``out``."""
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     result = subprocess.run([sys.executable, "-m", "ascento_sim_bridge.node", "--duration", "0.4",
                              "--render", str(out), "--render-fps", "10"], env=env,
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
+    return out
+
+
+def test_headless_render_writes_a_png_contact_sheet(tmp_path):
+    from PIL import Image
+
+    out = _render_headless(tmp_path / "frames.png")
     image = np.asarray(Image.open(out))
     assert image.ndim == 3 and image.shape[0] >= 100
     assert image.std() > 10, "a real picture, not a blank frame"
@@ -25,12 +30,7 @@ def test_headless_render_writes_a_png_contact_sheet(tmp_path):
 def test_headless_render_writes_an_mp4_that_decodes_to_the_frames(tmp_path):
     from ascento_sim_bridge.render import ffmpeg_executable
 
-    out = tmp_path / "run.mp4"
-    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-    result = subprocess.run([sys.executable, "-m", "ascento_sim_bridge.node", "--duration", "0.4",
-                             "--render", str(out), "--render-fps", "10"], env=env,
-                            capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stderr
+    out = _render_headless(tmp_path / "run.mp4")
     assert out.read_bytes()[4:8] == b"ftyp", "an MP4 container"
     # Decode it back: 0.4 s at 10 fps (+ the first frame) of 480 x 360 RGB.
     decoded = subprocess.run([ffmpeg_executable(), "-loglevel", "error", "-i", str(out),
