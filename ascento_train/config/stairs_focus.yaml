@@ -3,8 +3,10 @@
 # iterations while the other columns were at 94-100 %: the 10 -> 15 cm jump between two stairs
 # rows is the barrier (a 10 cm step is the wheel radius and can be rolled; 15 cm cannot).
 terrain:
-  # 8 single-step rows instead of 6: 5, 8.6, 12.1, 15.7, 19.3, 22.9, 26.4, 30 cm, then 4 flights.
-  stairs_single_step_rows: 8
+  # 10 single-step rows instead of 6: 5, 7.8, 10.6, 13.3, 16.1, 18.9, 21.7, 24.4, 27.2, 30 cm,
+  # then 2 flights. (From iteration 3091 to 3300 it was 8 rows, 5, 8.6, 12.1, 15.7, ... cm: the
+  # stairs columns stayed at levels 1.2-1.6, between 8.6 and 12.1 cm.)
+  stairs_single_step_rows: 10
   # Half of the envs on the two stairs columns (paper: spread evenly).
   column_env_weights: [2.0, 2.0, 1.0, 1.0, 1.0, 1.0]
 task:
