@@ -123,6 +123,16 @@ class RewardConfig:
     torque: float = field(-1e-4, "shaping: -|tau|^2 (Nm)^2")
     wheel_speed: float = field(-1e-4, "shaping: -|wheel speed|^2 (rad/s)^2")
     termination: float = field(-10.0, "one-off on a fall (not on a time-out)")
+    wheel_air_time: float = field(0.0, "shaping: legged_gym's feet air time for the wheels, "
+                                  "coefficient per second of air time beyond the threshold, "
+                                  "paid at touchdown (0 = off)", non_negative)
+    wheel_air_time_threshold_s: float = field(0.1, "air time that earns nothing; shorter "
+                                              "lifts (bounces) cost", non_negative)
+    wheel_air_time_stairs_only: bool = field(True, "pay the air-time term on stairs tiles only "
+                                             "(and farther than near_goal_m from the goal): "
+                                             "a stepping reflex, not hopping on flat ground")
+    wheel_contact_force_n: float = field(1.0, "a wheel is on the ground above this net contact "
+                                         "force", positive)
 
 
 @dataclass

@@ -201,6 +201,7 @@ class AscentoStairEnv:
         self.step_count = np.zeros(n, dtype=np.int64)
         self.push_timer_s = np.zeros(n)
         self.wheel_force_history = np.zeros((n, CONTACT_WINDOW_STEPS, 6))
+        self.wheel_air_time_s = np.zeros((n, 2))
         self.friction = np.ones(n)
         self.full_episode = np.ones(n, dtype=bool)
         self.episode_sums: dict[str, np.ndarray] = {}
@@ -260,6 +261,7 @@ class AscentoStairEnv:
         self.full_episode[env_ids] = True
         self.push_timer_s[env_ids] = rng.uniform(0.5, 1.0, size=k) * rz.push_interval_s
         self.wheel_force_history[env_ids] = 0.0
+        self.wheel_air_time_s[env_ids] = 0.0
         for sums in self.episode_sums.values():
             sums[env_ids] = 0.0
 
@@ -377,6 +379,7 @@ class AscentoStairEnv:
         self.wheel_force_history = np.roll(self.wheel_force_history, 1, axis=1)
         self.wheel_force_history[:, 0] = force
         return {"bad": bad, "qpos": qpos, "qvel": qvel, "quat": quat, "base_xy": base_xy,
+                "wheel_force": force,
                 "base_z": qpos[:, 2], "ground": ground, "height": qpos[:, 2] - ground,
                 "lin_vel_world": qvel[:, :3], "gyro": qvel[:, 3:6],
                 "joint_pos": joint_pos, "joint_vel": joint_vel,
@@ -409,6 +412,18 @@ class AscentoStairEnv:
             "torque": R.squared_norm(s["torque"], rc.torque, dt),
             "wheel_speed": R.squared_norm(s["joint_vel"][:, ~self.pos_mask], rc.wheel_speed, dt),
         }
+        if rc.wheel_air_time > 0.0:
+            force = s["wheel_force"].reshape(-1, 2, 3)
+            in_contact = np.linalg.norm(force, axis=2) > rc.wheel_contact_force_n
+            touchdown, landed_after_s, self.wheel_air_time_s = R.update_air_time(
+                self.wheel_air_time_s, in_contact, dt)
+            # Not right after a reset: the spawn drops the robot from 1 cm, a landing of its own.
+            active = (distance > rc.near_goal_m) & (self.step_count > 5)
+            if rc.wheel_air_time_stairs_only:
+                active &= self.tiles.stairs[self.tile_ids]
+            terms["wheel_air_time"] = R.wheel_air_time(landed_after_s, touchdown,
+                                                       rc.wheel_air_time_threshold_s, active,
+                                                       rc.wheel_air_time, dt)
         # The first step after a reset has no valid previous joint velocity: no acceleration term.
         terms["joint_acceleration"] = np.where(self.step_count <= 1, 0.0, terms["joint_acceleration"])
         if not self.episode_sums:

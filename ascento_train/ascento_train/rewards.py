@@ -46,6 +46,23 @@ def squared_norm(x, coeff, dt):
     return coeff * dt * np.sum(np.square(x), axis=-1)
 
 
+def wheel_air_time(air_time_s, touchdown, threshold_s, active, coeff, dt):
+    """Shaping (legged_gym's feet air time, for wheels): at each wheel's touchdown,
+    ``air_time - threshold`` (a lift longer than the threshold earns, a bounce costs), summed
+    over the wheels, where ``active`` (N,); ``air_time_s`` and ``touchdown`` are (N, wheels)."""
+    per_wheel = np.where(touchdown, air_time_s - threshold_s, 0.0)
+    return np.where(active, coeff * dt * per_wheel.sum(axis=-1), 0.0)
+
+
+def update_air_time(air_time_s, in_contact, dt):
+    """(touchdown, air time at touchdown, new air time), all (N, wheels): a wheel touches down
+    when in contact after time in the air, with the air time counted up to this step (a lift
+    seen during k steps counts k * dt); the count restarts at contact."""
+    touchdown = in_contact & (air_time_s > 0.0)
+    return (touchdown, np.where(touchdown, air_time_s, 0.0),
+            np.where(in_contact, 0.0, air_time_s + dt))
+
+
 def base_height(height_m, command_m, coeff, dt):
     return coeff * dt * np.square(height_m - command_m)
 

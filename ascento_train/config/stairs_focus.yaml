@@ -18,3 +18,10 @@ ppo:
   # rate sat at rsl_rl's floor of 1e-5 (41 % of the iterations since the resume, median 1.5e-5):
   # learning had stopped, which is the stairs plateau. A floor on the sampling std fixes both.
   min_action_std: 0.15
+rewards:
+  # From iteration ~3550: the stairs columns still stayed below the wheel radius (levels 1.3-1.5
+  # of 10 single-step rows = 7.8-10.6 cm): what rolls over is learned, a lifted wheel is not.
+  # The paper's "standard shaping ... feet air time", for the wheels, on stairs tiles only: a
+  # 0.3 s lift pays 100 * 0.02 * (0.3 - 0.1) = 0.4 at touchdown (a stalled second costs 1).
+  wheel_air_time: 100.0
+  wheel_air_time_threshold_s: 0.1

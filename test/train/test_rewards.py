@@ -56,3 +56,41 @@ def test_pos_bias_switches_off_at_half_the_best_and_stays_off():
     switch.update(np.array([0.0, 0.0, 0.0, 0.0]))
     assert not switch.active
     assert switch.consume_switch_event() and not switch.consume_switch_event()
+
+
+def test_wheel_air_time_counts_a_lift_and_pays_it_at_touchdown():
+    dt = 0.02
+    air = np.zeros((1, 2))
+    # left wheel: 10 steps in the air, then contact; right wheel: always on the ground
+    paid = []
+    for step in range(12):
+        in_contact = np.array([[step == 0 or step >= 11, True]])
+        touchdown, landed_after, air = R.update_air_time(air, in_contact, dt)
+        paid.append(R.wheel_air_time(landed_after, touchdown, 0.1, np.array([True]), 50.0, dt)[0])
+        if step == 11:
+            assert touchdown.tolist() == [[True, False]]
+            assert landed_after[0, 0] == pytest.approx(10 * dt)
+    assert paid[:11] == [0.0] * 11
+    assert paid[11] == pytest.approx(50.0 * dt * (10 * dt - 0.1))  # 0.2 s lift: +0.1 s over
+    assert air.tolist() == [[0.0, 0.0]]
+
+
+def test_wheel_air_time_bounce_costs_and_inactive_envs_get_nothing():
+    landed = np.array([[0.04, 0.0], [0.3, 0.3]])
+    touchdown = np.array([[True, False], [True, True]])
+    out = R.wheel_air_time(landed, touchdown, 0.1, np.array([True, False]), 50.0, 0.02)
+    np.testing.assert_allclose(out, [50.0 * 0.02 * (0.04 - 0.1), 0.0])
+
+
+def test_env_pays_wheel_air_time_on_stairs_tiles_only():
+    from ascento_train.env import AscentoStairEnv
+    from conftest import small_config
+
+    env = AscentoStairEnv(small_config(rewards={"wheel_air_time": 50.0},
+                                       ppo={"num_envs": 8}))
+    import torch
+    for _ in range(60):
+        env.step(torch.zeros(env.num_envs, 6))
+    on_stairs = env.tiles.stairs[env.tile_ids]
+    assert "wheel_air_time" in env.episode_sums
+    assert (env.episode_sums["wheel_air_time"][~on_stairs] == 0.0).all()
