@@ -115,6 +115,8 @@ def evaluation_config(contract):
     config.actions.clip = contract.action_clip
     config.ablation.no_bool = False
     config.task.hold_position_fraction = 0.0
+    # A cell is one column of its own tiles: the training's share of envs per column is moot.
+    config.terrain.column_env_weights = []
     return config
 
 

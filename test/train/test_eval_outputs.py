@@ -46,3 +46,19 @@ def test_learning_curve_files(tmp_path):
     assert info["iterations"] == 30
     assert (tmp_path / "training_curve.png").read_bytes()[:4] == b"\x89PNG"
     assert np.isclose(float(lines[-1].split(",")[-2]), 1.0)
+
+
+def test_protocol_runs_an_actor_trained_with_column_weights(tmp_path):
+    # Regression: the recorded training config's six column weights met the cell's one column.
+    from ascento_core.paths import config_file
+    from ascento_train.config import load_train_config
+
+    export_random_actor(tmp_path)
+    trained = load_train_config(overlays=[config_file("ascento_train", "phase2_low_entropy.yaml"),
+                                          config_file("ascento_train", "stairs_focus.yaml")])
+    assert trained.terrain.column_env_weights
+    metadata = json.loads((tmp_path / "metadata.json").read_text())
+    metadata["training"] = {**(metadata.get("training") or {}), "config": trained.to_dict()}
+    (tmp_path / "metadata.json").write_text(json.dumps(metadata))
+    result = run_protocol(tmp_path, trials=4, heights=(0.14,), include_other=False)
+    assert [c["trials"] for c in result["cells"]] == [4, 4]
