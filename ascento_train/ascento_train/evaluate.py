@@ -162,7 +162,8 @@ def markdown_table(result: dict, name: str = "") -> str:
     lines.append("")
     lines.append(f"Success rate in %, {trials} trials per cell, success = base within "
                  f"{100 * result['success_radius_m']:.0f} cm of the goal after 6 s. "
-                 "* = higher than the paper trained on (the paper's mark; this actor reached curriculum levels of 5-10 cm steps, see training). "
+                 "* = higher than the paper trained on (the paper's mark; how far this actor's "
+                 "own stairs curriculum got is in its training record, docs/training.md). "
                  "Paper rows: the paper's Ascento results (Isaac Gym, 5k iterations x 4096 robots).")
     return "\n".join(lines) + "\n"
 

@@ -107,6 +107,17 @@ def _names(terms) -> list:
     return [f"{t.get('name')}[{t.get('size')}]x{t.get('scale')}" for t in terms]
 
 
+def stair_mode_note(config: dict) -> str:
+    """How the training set the stair-mode boolean, in words, for the metadata."""
+    if config.get("ablation", {}).get("no_bool"):
+        return "stair_mode was always 0 in training (ablation no_bool)"
+    fraction = float(config.get("task", {}).get("stair_mode_on_other_terrains_fraction", 0.0))
+    if fraction > 0.0:
+        return (f"stair_mode = 1 on the stairs columns and in {100 * fraction:g} % of the "
+                f"episodes elsewhere, 0 otherwise")
+    return "stair_mode = 1 on the stairs columns, 0 elsewhere"
+
+
 def export_checkpoint(checkpoint_path: Path, out_dir: Path, evaluation: dict | None = None) -> dict:
     from ascento_core.config import load_config
     from ascento_train.config import TrainConfig
@@ -126,9 +137,7 @@ def export_checkpoint(checkpoint_path: Path, out_dir: Path, evaluation: dict | N
         "checkpoint_sha256": hashlib.sha256(Path(checkpoint_path).read_bytes()).hexdigest(),
         "counters": checkpoint.get("counters", {}),
         "ablation": checkpoint["config"].get("ablation", {}),
-        "stair_mode_note": ("stair_mode was always 0 in training (ablation no_bool)"
-                            if checkpoint["config"].get("ablation", {}).get("no_bool") else
-                            "stair_mode = 1 on the stairs columns, 0 elsewhere"),
+        "stair_mode_note": stair_mode_note(checkpoint["config"]),
     }
     contract.evaluation = evaluation or {}
     return export_actor(actor, contract, out_dir)

@@ -70,3 +70,12 @@ def test_export_refuses_an_actor_of_the_wrong_input_size(tmp_path):
     actor = build_actor_model(26, 6, [16])
     with pytest.raises(ExportError, match="input size 26"):
         export_actor(actor, actor_contract(small_config()), tmp_path)
+
+
+def test_stair_mode_note_says_how_training_set_the_boolean():
+    from ascento_train.export import stair_mode_note
+
+    assert stair_mode_note({"ablation": {"no_bool": True}}).startswith("stair_mode was always 0")
+    assert "20 % of the episodes elsewhere" in stair_mode_note(
+        {"task": {"stair_mode_on_other_terrains_fraction": 0.2}})
+    assert stair_mode_note({}) == "stair_mode = 1 on the stairs columns, 0 elsewhere"
