@@ -265,9 +265,14 @@ def check_against_robot(config: TrainConfig) -> None:
     if not config.terrain.columns:
         raise ConfigError("terrain.columns: needs at least one terrain kind")
     weights = config.terrain.column_env_weights
-    if weights and (len(weights) != len(config.terrain.columns) or sum(weights) <= 0):
-        raise ConfigError(f"terrain.column_env_weights: needs one weight >= 0 per column "
-                          f"({len(config.terrain.columns)}) with a positive sum, got {weights}")
+    if weights:
+        from ascento_train.curriculum import column_assignment
+        try:  # the curriculum's own check, before any physics is built
+            column_assignment(len(config.terrain.columns), len(config.terrain.columns), weights)
+        except ValueError:
+            raise ConfigError(f"terrain.column_env_weights: needs one weight >= 0 per column "
+                              f"({len(config.terrain.columns)}) with a positive sum, got "
+                              f"{weights}") from None
     rows = config.terrain.stairs_single_step_rows
     if rows > config.terrain.num_levels:
         raise ConfigError(f"terrain.stairs_single_step_rows: {rows} must be 0 or in "
