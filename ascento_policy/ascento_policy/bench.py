@@ -59,7 +59,7 @@ def make_actor(folder: Path, hidden=DEFAULT_HIDDEN, seed: int = 0, kind: str = "
 
 
 def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
-                  priority: int = 0, log=print) -> dict:
+                  priority: int = 0, log=print, cpu_latency_us: int = -1) -> dict:
     import rclpy
     from geometry_msgs.msg import PoseStamped
     from rclpy.experimental import EventsExecutor
@@ -76,7 +76,8 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
     settings = load_settings(overrides={
         "auto_start": True, "model_path": str(model_path.resolve()),
         # The untrained actor falls over: keep it RUNNING, so every tick does the full work.
-        "safety": {"tilt_limit_rad": 3.15}, "realtime_thread_priority": priority})
+        "safety": {"tilt_limit_rad": 3.15}, "realtime_thread_priority": priority,
+        "realtime_cpu_latency_us": cpu_latency_us})
     sim_seconds = seconds + WARMUP_S + 10.0
     sim = subprocess.Popen(
         [sys.executable, "-m", "ascento_sim_bridge.node", "--set", "clock_mode=realtime",
@@ -145,6 +146,7 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
             "seconds": seconds,
             "network": node.actor.network.kind,
             "realtime_thread_priority": priority,
+            "cpu_latency_request": summary["cpu_latency_request"],
             "load_average_1min": os.getloadavg()[0],
             "cpus": os.cpu_count(),
             "model": str(model_path) if model else f"untrained MLP 27-{'-'.join(map(str, DEFAULT_HIDDEN))}-6",
@@ -196,6 +198,10 @@ def add_parser(subparsers) -> None:
                         help="SCHED_FIFO priority of the policy process (default 50, as the "
                         "robot computer runs it; 0 = default scheduler, where other processes "
                         "on a shared core preempt ticks)")
+    parser.add_argument("--cpu-latency-us", type=int, default=0,
+                        help="the policy node's realtime_cpu_latency_us (default 0, as the robot "
+                        "computer runs it: idle CPUs poll; -1 = leave the system's idle states, "
+                        "whose exit latency then delays every wake-up)")
     parser.add_argument("--model", default=None,
                         help="actor to run (default: an untrained MLP of the training shape)")
     parser.set_defaults(func=_main)
@@ -203,7 +209,11 @@ def add_parser(subparsers) -> None:
 
 def _main(args) -> int:
     log = (lambda text: print(text, file=sys.stderr)) if args.json else print
-    result = run_benchmark(args.seconds, args.model, args.format, args.priority, log=log)
+    if args.cpu_latency_us < -1:
+        print("ascento bench policy: --cpu-latency-us must be -1 or >= 0", file=sys.stderr)
+        return 2
+    result = run_benchmark(args.seconds, args.model, args.format, args.priority, log=log,
+                           cpu_latency_us=args.cpu_latency_us)
     if args.json:
         print(json.dumps(result))
     else:

@@ -29,6 +29,7 @@ from std_srvs.srv import Trigger
 
 from ascento_core.cdr import between_periods, joint_state_template
 from ascento_core.qos import rclpy_profile
+from ascento_core.realtime import cpu_latency_status, log_cpu_latency, request_cpu_latency
 from ascento_policy.controller import CommandOut, PolicyController
 from ascento_policy.loop_timing import DeadlineSchedule, LoopStats, RealtimeLoop
 from ascento_policy.model import joint_state_problems
@@ -100,6 +101,8 @@ class PolicyNode(Node):
         self.create_service(Trigger, "policy/stop", self._on_stop)
         self.create_service(Trigger, "policy/reset_estop", self._on_reset_estop)
         self._prepare_messages()
+        self.cpu_latency = request_cpu_latency(settings.realtime_cpu_latency_us)
+        log_cpu_latency(log, self.cpu_latency, "policy.realtime_cpu_latency_us")
 
         self.fingerprint_pub.publish(String(data=self.fingerprint))
         self._publish_transitions(self.controller.safety.transitions[-1:])
@@ -111,6 +114,11 @@ class PolicyNode(Node):
                  f"velocities {self.controller.builder.joint_velocity_source}, mode "
                  f"{settings.mode}, clock {'lockstep (sim time)' if self.lockstep else 'realtime'}; "
                  f"warm-up {actor.warmup_ms:.1f} ms")
+
+    def destroy_node(self):
+        if self.cpu_latency is not None:
+            self.cpu_latency.close()
+        return super().destroy_node()
 
     # -- setup ----------------------------------------------------------------------------------
     def _prepare_messages(self) -> None:
@@ -436,6 +444,7 @@ class PolicyNode(Node):
             "current_fault": c.safety.current_fault or "",
             "teleop_phase": c.safety.teleop_phase.value,
             "clock": "lockstep" if self.lockstep else "realtime",
+            "cpu_latency_request": cpu_latency_status(self.cpu_latency),
             "ticks": schedule.ticks,
             "missed_ticks": schedule.missed_ticks,
             "overruns": schedule.overruns,

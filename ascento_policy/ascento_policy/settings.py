@@ -8,6 +8,7 @@ import numpy as np
 
 from ascento_core.config import field, load_config_file, non_negative, one_of, positive
 from ascento_core.paths import config_file
+from ascento_core.realtime import CPU_LATENCY_HELP, NOT_REQUESTED, check_cpu_latency_us
 
 
 def _unit_quaternion(q):
@@ -88,6 +89,8 @@ class PolicySettings:
         0, "SCHED_FIFO priority of the process, set before rclpy starts its threads so that "
         "they all inherit it (0 = leave the default scheduler; needs CAP_SYS_NICE)",
         check=non_negative)
+    realtime_cpu_latency_us: int = field(NOT_REQUESTED, CPU_LATENCY_HELP,
+                                         check=check_cpu_latency_us)
     realtime_guard_s: float = field(
         0.002, "realtime loop: callbacks stop this long before each deadline so that none is "
         "running when a tick is due (messages arriving then wait for the tick to finish)",

@@ -9,6 +9,7 @@ policy:
   warmup_inferences: 20
   diagnostics_period_s: 1.0
   realtime_thread_priority: 0       # SCHED_FIFO priority of the process, 0 = default scheduler
+  realtime_cpu_latency_us: -1       # PM QoS request while running (0 = idle CPUs poll; -1 = leave)
   realtime_guard_s: 0.002           # no callbacks this long before each deadline
   realtime_prewarm_lead_s: 0.001    # rehearse the tick this long before each deadline (0 = off)
   imu:

@@ -156,6 +156,11 @@ def add_bench_parser(subparsers) -> None:
                         help="lockstep sim seconds (default 20)")
     parser.add_argument("--realtime-seconds", type=float, default=5.0,
                         help="realtime run length, s (default 5)")
+    parser.add_argument("--cpu-latency-us", type=int, default=0,
+                        help="the sim node's cpu_latency_us for every run (default 0: idle CPUs "
+                        "poll, so a DDS message does not wait for a halted CPU to wake up; -1 = "
+                        "leave the system's idle states). Unless -1, the lockstep pair is also "
+                        "run with -1 and reported as *_cpu_idle_default")
     parser.set_defaults(func=run_bench)
 
 
@@ -205,11 +210,25 @@ def run_bench(args) -> int:
         sim.step_period()
     physics_rtf = 10.0 / (time.perf_counter() - start)
 
-    lockstep_rtf, lockstep, answered = _drive(robot, ["clock_mode=lockstep"], args.seconds,
-                                              True, env)
-    imu_rtf, imu_lockstep, _ = _drive(robot, ["clock_mode=lockstep"], args.seconds, True, env,
+    if args.cpu_latency_us < -1:
+        print("ascento bench sim: --cpu-latency-us must be -1 or >= 0", file=sys.stderr)
+        return 2
+    latency = [f"cpu_latency_us={args.cpu_latency_us}"]
+    lockstep_set = ["clock_mode=lockstep", *latency]
+    lockstep_rtf, lockstep, answered = _drive(robot, lockstep_set, args.seconds, True, env)
+    imu_rtf, imu_lockstep, _ = _drive(robot, lockstep_set, args.seconds, True, env,
                                       use_imu=True)
-    _, realtime, _ = _drive(robot, ["clock_mode=realtime"], args.realtime_seconds, False, env)
+    _, realtime, _ = _drive(robot, ["clock_mode=realtime", *latency], args.realtime_seconds,
+                            False, env)
+    default_idle = {}
+    if args.cpu_latency_us != -1:
+        default_set = ["clock_mode=lockstep", "cpu_latency_us=-1"]
+        default_idle = {
+            "lockstep_rtf_cpu_idle_default": _drive(robot, default_set, args.seconds, True,
+                                                    env)[0],
+            "lockstep_rtf_imu_and_joint_states_cpu_idle_default": _drive(
+                robot, default_set, args.seconds, True, env, use_imu=True)[0],
+        }
     figures = {
         "lockstep_rtf": lockstep_rtf,
         "lockstep_sim_seconds": args.seconds,
@@ -222,6 +241,9 @@ def run_bench(args) -> int:
         "realtime_period_error_ms_p99": realtime.get("period_error_ms_p99"),
         "realtime_period_error_ms_max": realtime.get("period_error_ms_max"),
         "realtime_seconds": args.realtime_seconds,
+        "cpu_latency_us": args.cpu_latency_us,
+        "cpu_latency_request": lockstep.get("cpu_latency_request"),
+        **default_idle,
         "physics_only_rtf": physics_rtf,
         "sensor_rate_hz": sim.config.sensor_rate_hz,
         "control_rate_hz": sim.config.control_rate_hz,

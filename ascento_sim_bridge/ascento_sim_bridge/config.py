@@ -21,6 +21,7 @@ from ascento_core.config import (
     positive,
 )
 from ascento_core.paths import config_file
+from ascento_core.realtime import CPU_LATENCY_HELP, NOT_REQUESTED, check_cpu_latency_us
 
 CLOCK_MODES = ("realtime", "lockstep")
 
@@ -125,6 +126,7 @@ class SimConfig:
                                          "published) before the first period, s", check=positive)
     actuator_latency_s: float = field(0.0, "delay from command to motor torque, s; a whole "
                                       "number of physics steps", check=non_negative)
+    cpu_latency_us: int = field(NOT_REQUESTED, CPU_LATENCY_HELP, check=check_cpu_latency_us)
     fixed_base: bool = field(False, "weld the base in place (no free joint): leg tests")
     friction: float | None = field(None, "sliding friction of every geom (null = the model's)",
                                    check=lambda v: None if v is None or v > 0 else "must be > 0")

@@ -35,6 +35,7 @@ from ascento_core.cdr import CdrTemplate, imu_template, joint_state_template
 from ascento_core.config import ConfigError
 from ascento_core.qos import rclpy_profile
 from ascento_core.joint_command import CommandRejected
+from ascento_core.realtime import cpu_latency_status, log_cpu_latency, request_cpu_latency
 from ascento_sim_bridge.config import SimConfig, load_sim_config, parse_overrides
 from ascento_sim_bridge.sim_core import SensorSample, SimRobot
 
@@ -147,10 +148,17 @@ class SimNode(Node):
                                                     self._on_command, COMMAND_QOS)
         self.create_service(Trigger, "sim/reset", self._on_reset)
         self._prepare_messages()
+        self.cpu_latency = request_cpu_latency(config.cpu_latency_us)
         self.get_logger().info(
             f"simulated Ascento: {config.clock_mode}, terrain {config.terrain.kind}, seed "
             f"{config.seed}, sensors {config.sensor_rate_hz:g} Hz, control "
             f"{config.control_rate_hz:g} Hz, physics {self.robot.physics_timestep_s * 1e3:g} ms")
+        log_cpu_latency(self.get_logger(), self.cpu_latency, "cpu_latency_us")
+
+    def destroy_node(self):
+        if self.cpu_latency is not None:
+            self.cpu_latency.close()
+        return super().destroy_node()
 
     # ---- messages -----------------------------------------------------------------------
 
@@ -238,7 +246,8 @@ class SimNode(Node):
                        "stale_commands": self.stats.stale_commands,
                        "unexpected_stamps": self.stats.unexpected_stamps,
                        "realtime_reanchors": self.stats.realtime_reanchors,
-                       "clock_mode": self.config.clock_mode})
+                       "clock_mode": self.config.clock_mode,
+                       "cpu_latency_request": cpu_latency_status(self.cpu_latency)})
         status.update(self.stats.pacing_summary())
         unstable = status["physics_instabilities"]
         if unstable > self._instabilities_logged:
@@ -474,6 +483,7 @@ def run_node(config: SimConfig, *, sim: SimRobot | None = None, duration_s: floa
                        "lockstep_timeouts": node.stats.lockstep_timeouts,
                        "lockstep_resends": node.stats.lockstep_resends,
                        "stale_commands": node.stats.stale_commands,
+                       "cpu_latency_request": cpu_latency_status(node.cpu_latency),
                        **node.stats.pacing_summary()}
             print("ascento_sim summary: " + json.dumps(summary), file=sys.stderr, flush=True)
             node.destroy_node()

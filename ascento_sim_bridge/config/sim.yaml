@@ -12,6 +12,7 @@ sim:
   lockstep_resend_after_s: 0.05 # re-send the period's last sample after this long without its command
   lockstep_start_wait_s: 30.0   # wall time to wait for a controller before the first period
   actuator_latency_s: 0.0       # command -> torque delay, whole physics steps
+  cpu_latency_us: -1            # PM QoS request while running (0 = idle CPUs poll; -1 = leave)
   fixed_base: false
   friction: null                # null = the model's geom friction
   terrain:

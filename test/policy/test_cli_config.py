@@ -42,6 +42,7 @@ def test_default_config_loads():
     ({"imu": {"mounting_rotation_wxyz": [1.0, 1.0, 0.0, 0.0]}}, "imu.mounting_rotation_wxyz"),
     ({"safety": {"teleop_hold_after_s": 3.0, "teleop_stop_after_s": 2.0}}, "teleop_stop_after_s"),
     ({"safty": {}}, "safty"),
+    ({"realtime_cpu_latency_us": -3}, "realtime_cpu_latency_us"),
 ])
 def test_bad_config_fails_naming_the_key(overrides, key):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):

@@ -146,3 +146,30 @@ def test_shadow_mode_publishes_and_never_commands(harness):
     h.spin_for(0.2)
     assert h.commands == []
     assert len(h.observations) >= 5 and len(h.actions) >= 5
+
+
+def test_default_config_requests_no_cpu_latency(harness):
+    assert harness.node.cpu_latency is None
+    assert harness.node.summary()["cpu_latency_request"] == "not requested"
+
+
+@pytest.mark.policy_overrides({"realtime_cpu_latency_us": 0})
+def test_cpu_latency_request_is_held_while_the_node_lives(harness):
+    import os
+
+    from ascento_core.realtime import CPU_DMA_LATENCY
+
+    request = harness.node.cpu_latency
+    status = harness.node.summary()["cpu_latency_request"]
+    if os.access(CPU_DMA_LATENCY, os.W_OK):
+        assert request.active and status == "held 0 us"
+        assert request.effective_us() == 0
+    else:  # refused: said in the summary (and logged), the node runs on
+        assert not request.active and status.startswith("refused: ")
+    harness.step(0)  # the first tick publishes /diagnostics
+    harness.spin_until(lambda: any(
+        kv.key == "cpu_latency_request" and kv.value == status
+        for msg in harness.diagnostics for s in msg.status for kv in s.values),
+        what="diagnostics with the request")
+    harness.node.destroy_node()
+    assert not request.active  # released with the node, not at process exit

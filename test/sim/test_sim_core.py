@@ -221,6 +221,7 @@ def test_bad_derived_configuration_fails_naming_the_key(override, key):
     ("friction=0", "friction"),
     ("imu.gyro_bias_rad_s=[1, 2]", "imu.gyro_bias_rad_s"),
     ("lockstep_resend_after_s=1.5", "lockstep_resend_after_s"),
+    ("cpu_latency_us=-2", "cpu_latency_us"),
 ])
 def test_bad_configuration_fails_naming_the_key(assignment, key):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):

@@ -1,6 +1,7 @@
 """The sim node in its own process, driven over real DDS from this test process."""
 import copy
 import json
+import os
 import subprocess
 import sys
 import time
@@ -19,6 +20,7 @@ from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from ascento_core.joint_command import JointCommand, to_message_fields  # noqa: E402
+from ascento_core.realtime import CPU_DMA_LATENCY  # noqa: E402
 from ascento_core.robot import load_robot  # noqa: E402
 from ascento_sim_bridge.client import ControllerClient  # noqa: E402
 from ascento_sim_bridge.controllers import HoldController  # noqa: E402
@@ -128,7 +130,7 @@ def test_bad_commands_and_timeout_over_dds_lead_to_counted_damping(ros):
 
     # A 0.3 s timeout: a loaded machine may stall this process for a few periods mid-stream.
     with SimProcess(["clock_mode=realtime", "diagnostics_period_s=0.1",
-                     "command_timeout_s=0.3"]) as sim:
+                     "command_timeout_s=0.3", "cpu_latency_us=0"]) as sim:
         assert spin_until(ros, lambda: publisher.get_subscription_count() > 0 and latest,
                           timeout_s=30, sim=sim), sim.log()
         send(position=[float("nan")] * 6)
@@ -154,6 +156,12 @@ def test_bad_commands_and_timeout_over_dds_lead_to_counted_damping(ros):
         summary = sim.summary()
     assert summary["rejected_total"] == 3 and summary["timeouts"] == 1
     assert "period_error_ms_p99" in summary
+    # The PM QoS request of the sim process: held where the device is writable, else refused
+    # with its reason (and a warning in the log); in the diagnostics as in the summary.
+    held = os.access(CPU_DMA_LATENCY, os.W_OK)
+    assert summary["cpu_latency_request"] == latest["cpu_latency_request"]
+    assert (summary["cpu_latency_request"] == "held 0 us") if held else \
+        summary["cpu_latency_request"].startswith("refused: ")
     node.destroy_node()
 
 
