@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import random
+import resource
 import subprocess
 import sys
 import tempfile
@@ -129,8 +130,10 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                     raise RuntimeError(f"the policy never started: {safety.current_fault}")
             elif phase["name"] == "warm-up" and now >= phase["until"]:
                 schedule = node.schedule
+                usage = resource.getrusage(resource.RUSAGE_SELF)
                 base.update(ticks=schedule.ticks, missed=schedule.missed_ticks,
-                            overruns=schedule.overruns)
+                            overruns=schedule.overruns, majflt=usage.ru_majflt,
+                            minflt=usage.ru_minflt)
                 node.stats.reset()
                 log(f"measuring {seconds:g} s ...")
                 phase.update(name="measuring", until=now + seconds)
@@ -141,6 +144,11 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
         node.run_realtime(executor, should_stop)
         schedule = node.schedule
         summary = node.summary()
+        usage = resource.getrusage(resource.RUSAGE_SELF)
+        # A page fault in the loop's process (a major one reads from disk) stalls the tick that
+        # touches the page; counted over the measured window so that a stall can be told apart.
+        faults = {"page_faults_major": usage.ru_majflt - base["majflt"],
+                  "page_faults_minor": usage.ru_minflt - base["minflt"]}
         base = (base["ticks"], base["missed"], base["overruns"])
         result = {
             "seconds": seconds,
@@ -160,6 +168,7 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                 "publish_ms_p50", "publish_ms_p99", "period_error_ms_p50", "period_error_ms_p99",
                 "period_error_ms_max", "sensor_to_command_ms_p50", "sensor_to_command_ms_p99",
                 "loop_rate_hz", "gc_in_slack_ms_max", "state")},
+            **faults,
             "restarts_after_faults": len(restarts),
             "faults": {k: v for k, v in summary.items() if k.startswith("fault_") and v},
         }

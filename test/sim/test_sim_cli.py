@@ -71,6 +71,11 @@ def test_bench_sim_prints_one_json_object_with_the_figures():
     assert figures["lockstep_rtf"] > 1.0
     assert figures["lockstep_timeouts"] == 0
     assert 0.0 <= abs(figures["realtime_period_error_ms_p99"]) < 1000.0
+    # The default asks for a 0 us CPU latency and also measures the system's idle states.
+    assert figures["cpu_latency_us"] == 0
+    assert figures["cpu_latency_request"] == "held 0 us" or \
+        figures["cpu_latency_request"].startswith("refused: ")
+    assert figures["lockstep_rtf_cpu_idle_default"] > 1.0
 
 
 def _start_xvfb():

@@ -1,0 +1,26 @@
+"""``ascento bench policy`` end to end, briefly: the figures the issue names are printed."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.mark.timeout(150)
+def test_bench_policy_prints_the_figures_of_a_short_run():
+    result = subprocess.run([sys.executable, "-m", "ascento_core.cli", "bench", "policy",
+                             "--json", "--seconds", "2", "--priority", "0"],
+                            capture_output=True, text=True, timeout=140)
+    assert result.returncode == 0, result.stderr[-3000:]
+    figures = json.loads(result.stdout.strip().splitlines()[-1])
+    for key in ("compute_ms_p50", "compute_ms_p99", "bare_inference_ms_p99",
+                "period_error_ms_p99", "missed_ticks", "sensor_to_command_ms_p99"):
+        assert key in figures, key
+    assert figures["ticks"] >= 90  # 2 s at 50 Hz, a few may be missed on a busy machine
+    assert 0.0 < figures["bare_inference_ms_p99"] <= figures["compute_ms_p99"]
+    assert figures["state"] in ("RUNNING", "STAND_UP", "DAMPING")
+    assert figures["page_faults_major"] >= 0 and figures["page_faults_minor"] >= 0
+    assert figures["cpu_latency_request"] == "held 0 us" or \
+        figures["cpu_latency_request"].startswith("refused: ")
