@@ -169,6 +169,11 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                 "period_error_ms_max", "sensor_to_command_ms_p50", "sensor_to_command_ms_p99",
                 "loop_rate_hz", "gc_in_slack_ms_max", "state")},
             **faults,
+            # Per minute of ticks: is the p99 the whole run's, or a few bad stretches'?
+            "compute_ms_p99_per_minute": [round(v * 1e3, 3) for v in
+                                          node.stats.compute_s.chunk_percentiles(99, 3000)],
+            "period_error_ms_p99_per_minute": [round(v * 1e3, 3) for v in
+                                               node.stats.period_error_s.chunk_percentiles(99, 3000)],
             "restarts_after_faults": len(restarts),
             "faults": {k: v for k, v in summary.items() if k.startswith("fault_") and v},
         }

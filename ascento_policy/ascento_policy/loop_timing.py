@@ -43,6 +43,19 @@ class RollingStats:
             return self._values[start:self._next]
         return np.concatenate([self._values[start:], self._values[:self._next]])
 
+    def chronological(self) -> np.ndarray:
+        """The stored samples, oldest first."""
+        if self.count <= self._values.size:
+            return self._values[:self.count].copy()
+        return np.concatenate([self._values[self._next:], self._values[:self._next]])
+
+    def chunk_percentiles(self, q: float, chunk: int) -> list[float]:
+        """``q``-th percentile of each run of ``chunk`` consecutive samples (the last one may be
+        shorter): whether a tail is spread over a run or sits in a few bad stretches."""
+        values = self.chronological()
+        return [float(np.percentile(values[i:i + chunk], q))
+                for i in range(0, values.size, chunk)]
+
     def percentile(self, q: float, window: int | None = None) -> float:
         """Over every stored sample, or the latest ``window`` (a full window of 65536 costs
         ~1 ms: too much for the 1 Hz diagnostics inside the loop's slack)."""

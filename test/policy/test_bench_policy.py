@@ -21,6 +21,8 @@ def test_bench_policy_prints_the_figures_of_a_short_run():
     assert figures["ticks"] >= 90  # 2 s at 50 Hz, a few may be missed on a busy machine
     assert 0.0 < figures["bare_inference_ms_p99"] <= figures["compute_ms_p99"]
     assert figures["state"] in ("RUNNING", "STAND_UP", "DAMPING")
+    assert len(figures["compute_ms_p99_per_minute"]) == 1  # 2 s of ticks: one chunk
+    assert figures["compute_ms_p99_per_minute"][0] > 0
     assert figures["page_faults_major"] >= 0 and figures["page_faults_minor"] >= 0
     assert figures["cpu_latency_request"] == "held 0 us" or \
         figures["cpu_latency_request"].startswith("refused: ")

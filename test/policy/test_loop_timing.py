@@ -85,6 +85,19 @@ def test_rolling_stats_window_is_the_latest_samples_across_the_wrap():
     assert sorted(r.values()) == [float(v) for v in range(15, 25)]
 
 
+def test_rolling_stats_chronological_order_and_chunk_percentiles():
+    r = RollingStats(capacity=10)
+    for v in range(7):
+        r.add(float(v))
+    assert r.chronological().tolist() == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    for v in range(7, 25):
+        r.add(float(v))
+    assert r.chronological().tolist() == [float(v) for v in range(15, 25)]  # across the wrap
+    # Chunks of 4 consecutive samples, the last one shorter: 15-18, 19-22, 23-24.
+    assert r.chunk_percentiles(100, 4) == [18.0, 22.0, 24.0]
+    assert r.chunk_percentiles(0, 4) == [15.0, 19.0, 23.0]
+
+
 def test_prepare_runs_before_each_deadline_of_the_inline_loop():
     stats = LoopStats()
     events = []
