@@ -59,6 +59,17 @@ def make_actor(folder: Path, hidden=DEFAULT_HIDDEN, seed: int = 0, kind: str = "
     return path
 
 
+def cpu_steal_s() -> float | None:
+    """Time the hypervisor ran something else while this machine's CPUs wanted to run (all
+    CPUs, /proc/stat), s; None where the kernel does not report it."""
+    try:
+        with open("/proc/stat") as stat:
+            fields = stat.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
 def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                   priority: int = 0, log=print, cpu_latency_us: int = -1) -> dict:
     import rclpy
@@ -133,7 +144,7 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                 usage = resource.getrusage(resource.RUSAGE_SELF)
                 base.update(ticks=schedule.ticks, missed=schedule.missed_ticks,
                             overruns=schedule.overruns, majflt=usage.ru_majflt,
-                            minflt=usage.ru_minflt)
+                            minflt=usage.ru_minflt, steal_s=cpu_steal_s())
                 node.stats.reset()
                 log(f"measuring {seconds:g} s ...")
                 phase.update(name="measuring", until=now + seconds)
@@ -149,6 +160,10 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
         # touches the page; counted over the measured window so that a stall can be told apart.
         faults = {"page_faults_major": usage.ru_majflt - base["majflt"],
                   "page_faults_minor": usage.ru_minflt - base["minflt"]}
+        steal_now = cpu_steal_s()
+        # Stalls no setting inside a virtual machine removes: its vCPUs were not running.
+        faults["cpu_steal_s"] = (None if steal_now is None or base["steal_s"] is None
+                                 else round(steal_now - base["steal_s"], 3))
         base = (base["ticks"], base["missed"], base["overruns"])
         result = {
             "seconds": seconds,

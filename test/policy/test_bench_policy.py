@@ -23,6 +23,7 @@ def test_bench_policy_prints_the_figures_of_a_short_run():
     assert figures["state"] in ("RUNNING", "STAND_UP", "DAMPING")
     assert len(figures["compute_ms_p99_per_minute"]) == 1  # 2 s of ticks: one chunk
     assert figures["compute_ms_p99_per_minute"][0] > 0
+    assert figures["cpu_steal_s"] is None or figures["cpu_steal_s"] >= 0
     assert figures["page_faults_major"] >= 0 and figures["page_faults_minor"] >= 0
     assert figures["cpu_latency_request"] == "held 0 us" or \
         figures["cpu_latency_request"].startswith("refused: ")
