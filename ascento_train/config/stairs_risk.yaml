@@ -1,4 +1,5 @@
-# Fifth phase (on top of phase2_low_entropy + stairs_focus + stairs_explore), resumed at ~8000.
+# Fifth phase (on top of phase2_low_entropy + stairs_focus + stairs_explore), resumed at 7956; shipped as
+# models/actors/ascento_stairs_v4 at 9296.
 # The stairs columns stayed at levels 1.8-2.3 for 2200 iterations while the other columns rose.
 # A lift attempt at the 13 cm frontier is a bad bet under these rewards: a fall costs the
 # termination penalty (10) plus the rest of reward #1 (~7.4 of 10 for a robot that waits at the
