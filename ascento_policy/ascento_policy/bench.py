@@ -238,8 +238,11 @@ def add_parser(subparsers) -> None:
 
 def _main(args) -> int:
     log = (lambda text: print(text, file=sys.stderr)) if args.json else print
-    if args.cpu_latency_us < -1:
-        print("ascento bench policy: --cpu-latency-us must be -1 or >= 0", file=sys.stderr)
+    from ascento_core.realtime import check_cpu_latency_us
+
+    problem = check_cpu_latency_us(args.cpu_latency_us)
+    if problem:
+        print(f"ascento bench policy: --cpu-latency-us {problem}", file=sys.stderr)
         return 2
     result = run_benchmark(args.seconds, args.model, args.format, args.priority, log=log,
                            cpu_latency_us=args.cpu_latency_us)

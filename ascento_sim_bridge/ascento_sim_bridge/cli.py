@@ -192,10 +192,16 @@ def _drive(robot, overrides, seconds, lockstep: bool, env, use_imu: bool = False
 
 def run_bench(args) -> int:
     from ascento_core.joint_command import JointCommand
+    from ascento_core.realtime import check_cpu_latency_us
     from ascento_core.robot import load_robot
     from ascento_sim_bridge.config import load_sim_config
     from ascento_sim_bridge.launch import isolated_ros_environment
     from ascento_sim_bridge.sim_core import SimRobot
+
+    problem = check_cpu_latency_us(args.cpu_latency_us)
+    if problem:
+        print(f"ascento bench sim: --cpu-latency-us {problem}", file=sys.stderr)
+        return 2
 
     env = isolated_ros_environment()
     os.environ.update(env)
@@ -210,9 +216,6 @@ def run_bench(args) -> int:
         sim.step_period()
     physics_rtf = 10.0 / (time.perf_counter() - start)
 
-    if args.cpu_latency_us < -1:
-        print("ascento bench sim: --cpu-latency-us must be -1 or >= 0", file=sys.stderr)
-        return 2
     latency = [f"cpu_latency_us={args.cpu_latency_us}"]
     lockstep_set = ["clock_mode=lockstep", *latency]
     lockstep_rtf, lockstep, answered = _drive(robot, lockstep_set, args.seconds, True, env)

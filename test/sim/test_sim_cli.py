@@ -78,6 +78,33 @@ def test_bench_sim_prints_one_json_object_with_the_figures():
     assert figures["lockstep_rtf_cpu_idle_default"] > 1.0
 
 
+@pytest.mark.parametrize("bench", ["sim", "policy"])
+def test_bench_refuses_a_bad_cpu_latency_naming_the_option(bench):
+    result = subprocess.run([sys.executable, "-m", "ascento_core.cli", "bench", bench,
+                             "--cpu-latency-us", "-3"], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert "--cpu-latency-us must be -1" in result.stderr
+
+
+def _display_in_use(number: int) -> bool:
+    """A display whose lock names a live process. A killed server leaves its lock and socket
+    behind; Xvfb itself replaces a lock whose process is gone."""
+    lock = f"/tmp/.X{number}-lock"
+    try:
+        pid = int(open(lock).read().strip())
+    except FileNotFoundError:
+        return os.path.exists(f"/tmp/.X11-unix/X{number}")
+    except (OSError, ValueError):
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        pass
+    return True
+
+
 def _start_xvfb():
     import shutil
     import time
@@ -86,7 +113,7 @@ def _start_xvfb():
         pytest.skip("no Xvfb here (Debian: apt install xvfb): the interactive viewer needs an X "
                     "display")
     for number in range(140, 160):
-        if os.path.exists(f"/tmp/.X11-unix/X{number}") or os.path.exists(f"/tmp/.X{number}-lock"):
+        if _display_in_use(number):
             continue
         server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "1024x768x24",
                                    "-nolisten", "tcp"], stdout=subprocess.DEVNULL,
@@ -130,5 +157,9 @@ def test_interactive_viewer_opens_draws_the_robot_and_closes_cleanly(tmp_path):
         assert sim.returncode == 0, stderr[-3000:]
         assert picture is not None and picture.std() > 20, "the viewer window never appeared"
     finally:
-        server.kill()
-        server.wait()
+        server.terminate()  # SIGTERM: Xvfb removes its lock and socket (SIGKILL leaves them)
+        try:
+            server.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            server.wait()
