@@ -33,12 +33,12 @@ class CpuLatencyRequest:
     """
 
     def __init__(self, latency_us: int, device: Path | str = CPU_DMA_LATENCY):
+        self._fd: int | None = None  # first: __del__ runs on an object whose __init__ raised
         if isinstance(latency_us, bool) or not isinstance(latency_us, int) or latency_us < 0:
             raise ValueError(f"latency_us must be an integer >= 0, got {latency_us!r}")
         self.requested_us = latency_us
         self.device = Path(device)
         self.error: str | None = None
-        self._fd: int | None = None
         try:
             fd = os.open(self.device, os.O_RDWR)
         except OSError as error:

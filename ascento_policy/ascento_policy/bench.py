@@ -158,12 +158,12 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
         usage = resource.getrusage(resource.RUSAGE_SELF)
         # A page fault in the loop's process (a major one reads from disk) stalls the tick that
         # touches the page; counted over the measured window so that a stall can be told apart.
-        faults = {"page_faults_major": usage.ru_majflt - base["majflt"],
-                  "page_faults_minor": usage.ru_minflt - base["minflt"]}
+        machine = {"page_faults_major": usage.ru_majflt - base["majflt"],
+                   "page_faults_minor": usage.ru_minflt - base["minflt"]}
         steal_now = cpu_steal_s()
         # Stalls no setting inside a virtual machine removes: its vCPUs were not running.
-        faults["cpu_steal_s"] = (None if steal_now is None or base["steal_s"] is None
-                                 else round(steal_now - base["steal_s"], 3))
+        machine["cpu_steal_s"] = (None if steal_now is None or base["steal_s"] is None
+                                  else round(steal_now - base["steal_s"], 3))
         base = (base["ticks"], base["missed"], base["overruns"])
         result = {
             "seconds": seconds,
@@ -183,7 +183,7 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                 "publish_ms_p50", "publish_ms_p99", "period_error_ms_p50", "period_error_ms_p99",
                 "period_error_ms_max", "sensor_to_command_ms_p50", "sensor_to_command_ms_p99",
                 "loop_rate_hz", "gc_in_slack_ms_max", "state")},
-            **faults,
+            **machine,
             # Per minute of ticks: is the p99 the whole run's, or a few bad stretches'?
             "compute_ms_p99_per_minute": [round(v * 1e3, 3) for v in
                                           node.stats.compute_s.chunk_percentiles(99, 3000)],

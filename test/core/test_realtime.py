@@ -1,5 +1,6 @@
 """The PM QoS CPU latency request (ascento_core.realtime): what it writes, how it fails, and on
 a machine that allows it, that the kernel enforces it while it is held."""
+import gc
 import os
 import struct
 
@@ -31,9 +32,11 @@ def test_a_refused_request_says_why_and_never_raises(tmp_path):
 
 
 @pytest.mark.parametrize("bad", [-1, -5, 1.5, True, "0"])
+@pytest.mark.filterwarnings("error::pytest.PytestUnraisableExceptionWarning")
 def test_only_whole_non_negative_latencies_are_requests(bad):
     with pytest.raises(ValueError, match="latency_us"):
         CpuLatencyRequest(bad, "/nonexistent")
+    gc.collect()  # the half-built object's __del__ must not raise
 
 
 def test_minus_one_requests_nothing_and_the_config_check():
