@@ -105,6 +105,11 @@ class TaskConfig:
 @dataclass
 class RewardConfig:
     position: float = field(10.0, "#1 r_position coefficient (paper 10.0)")
+    position_precise: float = field(0.0, "beyond the paper: (1/T_r) exp(-(d/sigma)^2) in reward "
+                                    "#1's window, coefficient = its best episode sum (0 = off)",
+                                    non_negative)
+    position_precise_sigma_m: float = field(0.25, "width sigma of position_precise's kernel, m",
+                                            positive)
     pos_bias: float = field(1.0, "#2 r_pos_bias coefficient (paper 1.0)")
     pos_bias_switch_fraction: float = field(0.5, "#2 is turned off for good once the running "
                                             "mean of #1 per episode reaches this fraction of "

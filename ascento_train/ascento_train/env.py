@@ -412,6 +412,10 @@ class AscentoStairEnv:
             "torque": R.squared_norm(s["torque"], rc.torque, dt),
             "wheel_speed": R.squared_norm(s["joint_vel"][:, ~self.pos_mask], rc.wheel_speed, dt),
         }
+        if rc.position_precise > 0.0:
+            terms["position_precise"] = R.position_precise(
+                distance, time_s, task.episode_length_s, task.reward_window_s,
+                rc.position_precise_sigma_m, rc.position_precise, dt)
         if rc.wheel_air_time > 0.0:
             force = s["wheel_force"].reshape(-1, 2, 3)
             in_contact = np.linalg.norm(force, axis=2) > rc.wheel_contact_force_n

@@ -79,9 +79,24 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
     result = np.full(trials, np.nan)
     fell = np.zeros(trials, dtype=bool)
     clip = contract.action_clip
+    # Where step trials fail (docs/training.md): the base's farthest advance past the riser, its
+    # highest rise, and its height on the last state of the trial (the state before the step
+    # that ends it; after that step the env is reset to a new spawn).
+    riser_x = terrains[0].info.get("step_x_m") if terrain == "step" else None
+    start_z = env.physics.qpos[:, 2].copy()
+    max_advance = np.full(trials, -np.inf)
+    max_rise = np.zeros(trials)
+    last_rise = np.zeros(trials)
     t0 = time.monotonic()
     with torch.inference_mode():
         for _ in range(env.max_episode_length):
+            if riser_x is not None:
+                qpos = env.physics.qpos
+                running = np.isnan(result)
+                last_rise = np.where(running, qpos[:, 2] - start_z, last_rise)
+                max_rise = np.where(running, np.maximum(max_rise, last_rise), max_rise)
+                max_advance = np.where(running, np.maximum(max_advance, qpos[:, 0] - riser_x),
+                                       max_advance)
             actions = torch.clamp(policy(obs), -clip, clip)
             obs_td, _, _, extras = env.step(actions)
             obs = obs_td["policy"]
@@ -95,11 +110,29 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             if not np.isnan(result).any():
                 break
     success = result < config.task.success_radius_m
-    return {"terrain": "single_step" if terrain == "step" else "other_terrains",
+    cell = {"terrain": "single_step" if terrain == "step" else "other_terrains",
             "height_m": height_m, "stair_mode": bool(stair_mode), "trials": int(trials),
             "success_rate": float(success.mean()), "fall_rate": float(fell.mean()),
             "median_final_distance_m": float(np.median(np.where(np.isfinite(result), result, 99.0))),
             "wall_s": round(time.monotonic() - t0, 2)}
+    if riser_x is not None:
+        cell.update(step_outcomes(success, fell, max_advance, max_rise, last_rise, height_m))
+    return cell
+
+
+def step_outcomes(success, fell, max_advance_m, max_rise_m, last_rise_m, height_m) -> dict:
+    """Shares of a step cell's trials: the base came within 0.25 m of the riser; it ended on
+    top (last base height >= 70 % of the step above its start) without success (on top, off
+    the goal); it did not get up, did not fall and its base had risen by more than a third of
+    the step at some point (tried: one wheel up and the other not, or up and back down); and the
+    median of the highest rise of the base, m."""
+    on_top = last_rise_m >= 0.7 * height_m
+    failed_standing = ~success & ~fell
+    return {"reached_riser_rate": float((max_advance_m >= -0.25).mean()),
+            "on_top_off_goal_rate": float((failed_standing & on_top).mean()),
+            "tried_not_up_rate": float((failed_standing & ~on_top
+                                               & (max_rise_m > height_m / 3)).mean()),
+            "max_base_rise_m_p50": float(np.median(max_rise_m))}
 
 
 def evaluation_config(contract):
@@ -165,6 +198,18 @@ def markdown_table(result: dict, name: str = "") -> str:
                  "* = higher than the paper trained on (the paper's mark; how far this actor's "
                  "own stairs curriculum got is in its training record, docs/training.md). "
                  "Paper rows: the paper's Ascento results (Isaac Gym, 5k iterations x 4096 robots).")
+    outcome_cells = [c for c in result["cells"] if "reached_riser_rate" in c]
+    if outcome_cells:
+        lines += ["", "Where the step trials end (% of trials; `ascento_train.evaluate.step_outcomes`):", "",
+                  "| step | stair mode | success | fell | on top, off the goal | tried, not up (one "
+                  "wheel up at most) | reached the riser | highest base rise p50 (cm) |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for c in outcome_cells:
+            lines.append(
+                f"| {round(c['height_m'] * 100)} cm | {'on' if c['stair_mode'] else 'off'} | "
+                f"{100 * c['success_rate']:.1f} | {100 * c['fall_rate']:.1f} | "
+                f"{100 * c['on_top_off_goal_rate']:.1f} | {100 * c['tried_not_up_rate']:.1f} | "
+                f"{100 * c['reached_riser_rate']:.1f} | {100 * c['max_base_rise_m_p50']:.1f} |")
     return "\n".join(lines) + "\n"
 
 

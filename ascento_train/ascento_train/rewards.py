@@ -15,6 +15,15 @@ def position(distance_m, time_s, episode_length_s, window_s, coeff, dt):
     return np.where(active, coeff * dt / window_s / (1.0 + np.square(distance_m)), 0.0)
 
 
+def position_precise(distance_m, time_s, episode_length_s, window_s, sigma_m, coeff, dt):
+    """Beyond the paper: (1/T_r) exp(-(d / sigma)^2) during the last T_r seconds. Reward #1's
+    1/(1 + d^2) is flat near the goal (0.74 of its best at 0.6 m, where a robot waiting in front
+    of a step ends), so it pays little for the last half metre that decides success (20 cm);
+    this kernel pays almost only inside it. Best episode sum ``coeff``."""
+    active = time_s > episode_length_s - window_s
+    return np.where(active, coeff * dt / window_s * np.exp(-np.square(distance_m / sigma_m)), 0.0)
+
+
 def position_best_episode_sum(coeff):
     """Best possible episode sum of #1 (at the goal during the whole window)."""
     return coeff

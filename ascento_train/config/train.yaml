@@ -27,6 +27,8 @@ task:
   min_base_height_m: 0.15
 rewards:
   position: 10.0
+  position_precise: 0.0
+  position_precise_sigma_m: 0.25
   pos_bias: 1.0
   pos_bias_switch_fraction: 0.5
   pos_bias_running_mean_episodes: 200

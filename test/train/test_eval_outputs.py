@@ -4,7 +4,7 @@ import json
 import numpy as np
 
 from ascento_train.curve import write_learning_curve
-from ascento_train.evaluate import markdown_table, run_protocol, write_outputs
+from ascento_train.evaluate import markdown_table, run_protocol, step_outcomes, write_outputs
 from ascento_train.export import export_random_actor
 
 
@@ -16,10 +16,12 @@ def test_protocol_cells_and_outputs(tmp_path):
         ("single_step", 0.14, True), ("single_step", 0.14, False)]
     for c in cells:
         assert c["trials"] == 6 and 0.0 <= c["success_rate"] <= 1.0
+        assert 0.0 <= c["reached_riser_rate"] <= 1.0 and c["max_base_rise_m_p50"] >= 0.0
     write_outputs(tmp_path, result, "random")
     assert json.loads((tmp_path / "eval.json").read_text())["cells"] == cells
     table = (tmp_path / "eval.md").read_text()
     assert "| bool on |" in table and "| bool off |" in table and "14 cm" in table
+    assert "| 14 cm | on |" in table and "tried, not up (one wheel up at most)" in table
     assert (tmp_path / "eval.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -62,3 +64,17 @@ def test_protocol_runs_an_actor_trained_with_column_weights(tmp_path):
     (tmp_path / "metadata.json").write_text(json.dumps(metadata))
     result = run_protocol(tmp_path, trials=4, heights=(0.14,), include_other=False)
     assert [c["trials"] for c in result["cells"]] == [4, 4]
+
+
+def test_step_outcomes_classify_hand_built_trials():
+    h = 0.14
+    success = np.array([True, False, False, False, False])
+    fell = np.array([False, True, False, False, False])
+    advance = np.array([0.5, 0.0, 0.3, 0.1, -0.6])  # trial 4 never came near the riser
+    max_rise = np.array([0.15, 0.05, 0.14, 0.08, 0.0])
+    last_rise = np.array([0.14, 0.0, 0.12, 0.0, 0.0])  # trial 2 on top, trial 3 came back down
+    got = step_outcomes(success, fell, advance, max_rise, last_rise, h)
+    assert got["reached_riser_rate"] == 0.8
+    assert got["on_top_off_goal_rate"] == 0.2  # trial 2
+    assert got["tried_not_up_rate"] == 0.2  # trial 3: rose 8 cm > h / 3, ended low
+    assert got["max_base_rise_m_p50"] == 0.08

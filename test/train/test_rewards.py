@@ -18,6 +18,17 @@ def test_position_reward_only_in_the_last_window():
     assert steps * R.position(np.zeros(1), np.full(1, 5.0), 6.0, 2.0, 10.0, DT)[0] == pytest.approx(10.0)
 
 
+def test_position_precise_kernel_and_window():
+    d = np.array([0.0, 0.25, 0.5, 0.0])
+    t = np.array([4.5, 4.5, 5.0, 3.9])
+    got = R.position_precise(d, t, 6.0, 2.0, 0.25, 10.0, DT)
+    expected = [10 * DT / 2, 10 * DT / 2 * np.exp(-1.0), 10 * DT / 2 * np.exp(-4.0), 0.0]
+    np.testing.assert_allclose(got, expected)
+    steps = int(2.0 / DT)
+    assert steps * R.position_precise(np.zeros(1), np.full(1, 5.0), 6.0, 2.0, 0.25, 10.0, DT)[0] \
+        == pytest.approx(10.0)
+
+
 def test_pos_bias_is_the_cosine():
     v = np.array([[1.0, 0.0], [0.0, 2.0], [-1.0, 0.0], [0.0, 0.0]])
     to_goal = np.array([[3.0, 0.0], [1.0, 1.0], [1.0, 0.0], [1.0, 0.0]])
@@ -94,3 +105,18 @@ def test_env_pays_wheel_air_time_on_stairs_tiles_only():
     on_stairs = env.tiles.stairs[env.tile_ids]
     assert "wheel_air_time" in env.episode_sums
     assert (env.episode_sums["wheel_air_time"][~on_stairs] == 0.0).all()
+
+
+def test_env_pays_position_precise_only_when_configured_and_in_the_window():
+    from ascento_train.env import AscentoStairEnv
+    from conftest import small_config
+    import torch
+
+    off = AscentoStairEnv(small_config(ppo={"num_envs": 4}))
+    off.step(torch.zeros(off.num_envs, 6))
+    assert "position_precise" not in off.episode_sums
+    env = AscentoStairEnv(small_config(rewards={"position_precise": 10.0},
+                                       ppo={"num_envs": 4}))
+    for _ in range(10):  # 0.2 s: far before the last 2 s of the episode
+        env.step(torch.zeros(env.num_envs, 6))
+    assert (env.episode_sums["position_precise"] == 0.0).all()
