@@ -139,6 +139,12 @@ def test_policy_observation_equals_training_observation(tmp_path):
         # The policy really acted: running ticks fed non-zero actions back.
         assert np.any(observations[periods - 1][-6:] != 0)
     finally:
+        # Destroyed before shutdown: a latched stair_mode=True writer left to the context's
+        # teardown reached the next test's policy node in 2 of 5 runs (stair mode on over flat
+        # ground, the robot ended 0.4-0.5 m short of its goal).
+        for name in ("recorder", "policy", "sim"):
+            if name in locals():
+                locals()[name].destroy_node()
         rclpy.try_shutdown()
 
 
@@ -186,6 +192,9 @@ def test_trained_actor_reaches_its_goal_through_the_stack(actor):
             parameter_overrides=[Parameter("use_sim_time", value=True)])
         teleop = rclpy.create_node("goal_teleop")
         goal_pub = teleop.create_publisher(PoseStamped, "goal_pose", COMMAND_QOS)
+        # Flat ground: stair mode off, said explicitly as the teleop node does (latched).
+        stair_pub = teleop.create_publisher(Bool, "stair_mode", LATCHED_QOS)
+        stair_pub.publish(Bool(data=False))
         final = {}
 
         def on_odom(msg):
@@ -222,6 +231,7 @@ def test_trained_actor_reaches_its_goal_through_the_stack(actor):
         distance = float(np.linalg.norm(final["xy"] - GOAL_WORLD))
         assert policy.controller.safety.state.value == "RUNNING", \
             [f"{t.time_s:.2f} s {t.text}" for t in policy.controller.safety.transitions]
+        assert not policy._teleop.stair_mode, "stair mode was on over flat ground"
         assert distance < 0.2, f"ended {distance:.2f} m from the goal"
     finally:
         rclpy.try_shutdown()
