@@ -131,7 +131,7 @@ def step_outcomes(success, fell, max_advance_m, max_rise_m, last_rise_m, height_
     return {"reached_riser_rate": float((max_advance_m >= -0.25).mean()),
             "on_top_off_goal_rate": float((failed_standing & on_top).mean()),
             "tried_not_up_rate": float((failed_standing & ~on_top
-                                               & (max_rise_m > height_m / 3)).mean()),
+                                        & (max_rise_m > height_m / 3)).mean()),
             "max_base_rise_m_p50": float(np.median(max_rise_m))}
 
 

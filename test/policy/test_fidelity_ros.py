@@ -61,6 +61,7 @@ def test_policy_observation_equals_training_observation(tmp_path):
 
     contract = export.export_random_actor(tmp_path, seed=1)
     rclpy.init()
+    sim = policy = recorder = None
     try:
         sim = SimNode(sim_config.load_sim_config(overrides={"clock_mode": "lockstep"}),
                       frame_hook=lambda s: states.append(snapshot(s)))
@@ -142,9 +143,9 @@ def test_policy_observation_equals_training_observation(tmp_path):
         # Destroyed before shutdown: a latched stair_mode=True writer left to the context's
         # teardown reached the next test's policy node in 2 of 5 runs (stair mode on over flat
         # ground, the robot ended 0.4-0.5 m short of its goal).
-        for name in ("recorder", "policy", "sim"):
-            if name in locals():
-                locals()[name].destroy_node()
+        for node in (recorder, policy, sim):
+            if node is not None:
+                node.destroy_node()
         rclpy.try_shutdown()
 
 
