@@ -36,6 +36,7 @@ from std_srvs.srv import Trigger
 
 from ascento_core.config import ConfigError
 from ascento_core.robot import load_robot
+from ascento_core.ros_process import init_ros
 from ascento_core.terrain import make_terrain
 from ascento_policy.node import COMMAND_QOS, LATCHED_QOS, SENSOR_QOS
 
@@ -233,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
     script = GoalScript(config, robot.default_base_height_m)
     terrain = make_terrain("step", seed=config.seed, **config.terrain_params())
     core = DemoMonitorCore(config, script, terrain)
-    rclpy.init()
+    init_ros()
     from rclpy.experimental import EventsExecutor
 
     clock = SequenceClock()

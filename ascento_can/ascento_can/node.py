@@ -41,9 +41,10 @@ def run_driver(args) -> int:
         print(f"ascento can: bad configuration: {error}", file=sys.stderr)
         return 2
     from ascento_core.qos import rclpy_profile
+    from ascento_core.ros_process import init_ros
 
     sensor_qos, command_qos = rclpy_profile("sensor"), rclpy_profile("command")
-    rclpy.init(args=None)
+    init_ros()
     node = rclpy.create_node("ascento_can_driver")
     log = node.get_logger()
     buses = open_buses(config)
