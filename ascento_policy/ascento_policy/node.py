@@ -316,14 +316,7 @@ class PolicyNode(Node):
         if schedule.serve_stamp(stamp_ns) is None:
             return
         self._sim_now_s = stamp_ns * 1e-9
-        try:
-            self._tick(self._sim_now_s, time.perf_counter(), stamp_s=self._sim_now_s)
-        except Exception:
-            # SIGINT shut the context down during this tick (rclpy's handler runs between any
-            # two bytecodes): its publish fails and the spin loop ends next; not a fault.
-            if self.context.ok():
-                raise
-            return
+        self._tick(self._sim_now_s, time.perf_counter(), stamp_s=self._sim_now_s)
         self._maybe_publish_diagnostics(self._sim_now_s)
 
     def prewarm(self) -> None:
