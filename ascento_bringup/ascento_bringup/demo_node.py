@@ -36,7 +36,6 @@ from std_srvs.srv import Trigger
 
 from ascento_core.config import ConfigError
 from ascento_core.robot import load_robot
-from ascento_core.ros_process import init_ros
 from ascento_core.terrain import make_terrain
 from ascento_policy.node import COMMAND_QOS, LATCHED_QOS, SENSOR_QOS
 
@@ -234,7 +233,7 @@ def main(argv: list[str] | None = None) -> int:
     script = GoalScript(config, robot.default_base_height_m)
     terrain = make_terrain("step", seed=config.seed, **config.terrain_params())
     core = DemoMonitorCore(config, script, terrain)
-    init_ros()
+    rclpy.init()
     from rclpy.experimental import EventsExecutor
 
     clock = SequenceClock()

@@ -41,10 +41,9 @@ def run_driver(args) -> int:
         print(f"ascento can: bad configuration: {error}", file=sys.stderr)
         return 2
     from ascento_core.qos import rclpy_profile
-    from ascento_core.ros_process import init_ros
 
     sensor_qos, command_qos = rclpy_profile("sensor"), rclpy_profile("command")
-    init_ros()
+    rclpy.init(args=None)
     node = rclpy.create_node("ascento_can_driver")
     log = node.get_logger()
     buses = open_buses(config)

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 
 
@@ -73,7 +74,6 @@ def run_args(args, ros_args: list[str]) -> int:
     from ascento_core.config import ConfigError, describe
     from ascento_core.contract import ContractError
     from ascento_core.robot import load_robot
-    from ascento_core.ros_process import init_ros
     from ascento_policy.model import ModelMismatchError, load_actor
     from ascento_policy.node import build_node, resolve_model_path, spin
     from ascento_policy.settings import PolicySettings, load_settings
@@ -122,7 +122,12 @@ def run_args(args, ros_args: list[str]) -> int:
         # Before rclpy.init, so that the DDS threads inherit it (no priority inversion).
         for note in tune_realtime_thread(settings.realtime_thread_priority):
             print(f"ascento policy: realtime: {note}", file=sys.stderr)
-    init_ros(["ascento_policy", *ros_args, *extra])
+    # Once ROS runs, SIGINT only shuts the context down (rclpy's own handler, which calls the
+    # previous one): spin() then ends at its next check. Python's default handler would also
+    # raise KeyboardInterrupt inside whatever callback runs at that moment, a lockstep tick
+    # mid-inference, which the executor logs as FATAL.
+    signal.signal(signal.SIGINT, lambda signum, frame: None)
+    rclpy.init(args=["ascento_policy", *ros_args, *extra])
     node = None
     try:
         node = build_node(settings)

@@ -19,7 +19,6 @@ from pathlib import Path
 
 from ascento_core.config import ConfigError, field, load_config_file, positive
 from ascento_core.paths import config_file
-from ascento_core.ros_process import init_ros
 from ascento_record.bag import BagWriter
 
 
@@ -117,7 +116,7 @@ def run(args) -> int:
         return 2
     bag_path = Path(args.output or f"runs/bags/ascento_{time.strftime('%Y%m%d_%H%M%S')}")
     bag_path.parent.mkdir(parents=True, exist_ok=True)
-    init_ros()
+    rclpy.init(args=None)
     node = rclpy.create_node("ascento_recorder", namespace=args.namespace or "")
     if args.use_sim_time:
         node.set_parameters([Parameter("use_sim_time", value=True)])

@@ -36,7 +36,6 @@ from ascento_core.config import ConfigError
 from ascento_core.qos import rclpy_profile
 from ascento_core.joint_command import CommandRejected
 from ascento_core.realtime import cpu_latency_status, log_cpu_latency, request_cpu_latency
-from ascento_core.ros_process import init_ros
 from ascento_sim_bridge.config import SimConfig, load_sim_config, parse_overrides
 from ascento_sim_bridge.sim_core import SensorSample, SimRobot
 
@@ -466,7 +465,7 @@ def print_config_help() -> None:
 
 def run_node(config: SimConfig, *, sim: SimRobot | None = None, duration_s: float | None = None,
              frame_hook=None, ros_args: list[str] | None = None, on_exit=None) -> int:
-    init_ros(ros_args)
+    rclpy.init(args=ros_args)
     node = None
     try:
         node = SimNode(config, sim=sim, frame_hook=frame_hook)

@@ -24,7 +24,6 @@ from ascento_core.config import ConfigError, load_config_file
 from ascento_core.paths import config_file
 from ascento_core.qos import rclpy_profile
 from ascento_core.robot import load_robot
-from ascento_core.ros_process import init_ros
 from ascento_teleop.joystick import AbsAxis, EvdevReader, JsReader
 from ascento_teleop.mapping import TeleopConfig, TeleopMapper
 
@@ -182,7 +181,7 @@ def run(args, ros_args=None) -> int:
     except ConfigError as error:
         print(f"ascento teleop: bad configuration: {error}", file=sys.stderr)
         return 2
-    init_ros(ros_args)
+    rclpy.init(args=ros_args)
     node = TeleopNode(config)
     try:
         rclpy.spin(node)
