@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import sys
 
 
@@ -122,11 +121,6 @@ def run_args(args, ros_args: list[str]) -> int:
         # Before rclpy.init, so that the DDS threads inherit it (no priority inversion).
         for note in tune_realtime_thread(settings.realtime_thread_priority):
             print(f"ascento policy: realtime: {note}", file=sys.stderr)
-    # Once ROS runs, SIGINT only shuts the context down (rclpy's own handler, which calls the
-    # previous one): spin() then ends at its next check. Python's default handler would also
-    # raise KeyboardInterrupt inside whatever callback runs at that moment, a lockstep tick
-    # mid-inference, which the executor logs as FATAL.
-    signal.signal(signal.SIGINT, lambda signum, frame: None)
     rclpy.init(args=["ascento_policy", *ros_args, *extra])
     node = None
     try:

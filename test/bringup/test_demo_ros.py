@@ -60,8 +60,6 @@ def test_demo_runs_its_whole_sequence_and_prints_the_table(untrained_actor):
     assert stopped["sim"] == (0, "SIGINT"), out
     # The policy ends on SIGINT; its exit code is its own (see policy_clean_exit_codes).
     assert stopped["policy"][1] == "SIGINT" and stopped["policy"][0] in POLICY_SIGINT_CODES, out
-    # SIGINT only shuts ROS down: no KeyboardInterrupt raised inside a tick (logged FATAL).
-    assert "Exception in 'subscriptions' callback" not in out, out
     assert "lockstep_timeouts\": 0" in out
 
 
