@@ -34,6 +34,7 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
 
+from ascento_core.callback_guard import GuardedCallbacks, init_ros
 from ascento_core.config import ConfigError
 from ascento_core.robot import load_robot
 from ascento_core.terrain import make_terrain
@@ -63,7 +64,7 @@ def _sample_from(msg: Odometry, start_s: float) -> GroundTruthSample:
                              np.array([q.w, q.x, q.y, q.z]))
 
 
-class ScriptedTeleopNode(Node):
+class ScriptedTeleopNode(GuardedCallbacks, Node):
     """What a person with the joystick would send, steering toward a fixed spot; before the
     sequence starts, "hold"."""
 
@@ -115,7 +116,7 @@ class ScriptedTeleopNode(Node):
         self.heartbeats += 1
 
 
-class DemoMonitorNode(Node):
+class DemoMonitorNode(GuardedCallbacks, Node):
     """The table and the verdict; also drives the start-up handshake's inputs (state, episode)."""
 
     def __init__(self, core: DemoMonitorCore, clock: SequenceClock):
@@ -233,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
     script = GoalScript(config, robot.default_base_height_m)
     terrain = make_terrain("step", seed=config.seed, **config.terrain_params())
     core = DemoMonitorCore(config, script, terrain)
-    rclpy.init()
+    init_ros()
     from rclpy.experimental import EventsExecutor
 
     clock = SequenceClock()
@@ -248,6 +249,8 @@ def main(argv: list[str] | None = None) -> int:
     next_wall_heartbeat = start
     try:
         while core.finished_because is None:
+            if teleop.callback_guard.stop_requested or monitor.callback_guard.stop_requested:
+                raise KeyboardInterrupt  # a callback caught it (ascento_core.callback_guard)
             now = time.monotonic()
             if clock.start_s is None:
                 if teleop.odom_received == 0 and now >= next_wall_heartbeat:

@@ -11,6 +11,7 @@ import sys
 import threading
 import time
 
+from ascento_core.callback_guard import init_ros, stop_signal_received
 from ascento_core.config import ConfigError, load_config_file
 from ascento_core.paths import config_file
 from ascento_core.robot import load_robot
@@ -43,7 +44,7 @@ def run_driver(args) -> int:
     from ascento_core.qos import rclpy_profile
 
     sensor_qos, command_qos = rclpy_profile("sensor"), rclpy_profile("command")
-    rclpy.init(args=None)
+    init_ros()
     node = rclpy.create_node("ascento_can_driver")
     log = node.get_logger()
     buses = open_buses(config)
@@ -109,8 +110,8 @@ def run_driver(args) -> int:
             msg.position = snapshot.position_rad.tolist()
             msg.velocity = snapshot.velocity_rad_s.tolist()
             msg.effort = snapshot.effort_nm.tolist()
-            if not rclpy.ok():
-                break  # ROS shut down (Ctrl-C): the finally block still sends the stop cycles
+            if not rclpy.ok() or stop_signal_received():
+                break  # Ctrl-C or ROS shut down: the finally block still sends the stop cycles
             try:
                 state_pub.publish(msg)
             except Exception as error:  # noqa: BLE001 - shutdown races end the loop, not the stop
@@ -129,7 +130,8 @@ def run_driver(args) -> int:
     thread = threading.Thread(target=cycle_loop, daemon=True)
     thread.start()
     try:
-        rclpy.spin(node)
+        while rclpy.ok() and not stop_signal_received():
+            rclpy.spin_once(node, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

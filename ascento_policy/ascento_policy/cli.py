@@ -70,6 +70,7 @@ def run_args(args, ros_args: list[str]) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
+    from ascento_core.callback_guard import init_ros
     from ascento_core.config import ConfigError, describe
     from ascento_core.contract import ContractError
     from ascento_core.robot import load_robot
@@ -121,11 +122,13 @@ def run_args(args, ros_args: list[str]) -> int:
         # Before rclpy.init, so that the DDS threads inherit it (no priority inversion).
         for note in tune_realtime_thread(settings.realtime_thread_priority):
             print(f"ascento policy: realtime: {note}", file=sys.stderr)
-    rclpy.init(args=["ascento_policy", *ros_args, *extra])
+    init_ros(args=["ascento_policy", *ros_args, *extra])
     node = None
     try:
         node = build_node(settings)
-        spin(node, duration_s=args.duration)
+        # A stop signal, or a publish racing the context's shutdown, ends the run quietly
+        # (counted in the summary); any other error stays loud.
+        node.callback_guard.call(spin, node, duration_s=args.duration)
         return 0
     except (ContractError, ModelMismatchError) as error:
         print(f"ascento policy: {error}", file=sys.stderr)

@@ -27,6 +27,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool, Float32MultiArray, MultiArrayDimension, String
 from std_srvs.srv import Trigger
 
+from ascento_core.callback_guard import GuardedCallbacks
 from ascento_core.cdr import between_periods, joint_state_template
 from ascento_core.qos import rclpy_profile
 from ascento_core.realtime import cpu_latency_status, log_cpu_latency, request_cpu_latency
@@ -49,7 +50,7 @@ def stamp_ns_of(stamp) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-class PolicyNode(Node):
+class PolicyNode(GuardedCallbacks, Node):
     def __init__(self, actor, robot, settings, *, node_name: str = "ascento_policy", **kwargs):
         super().__init__(node_name, **kwargs)
         self.actor, self.robot, self.settings = actor, robot, settings
@@ -155,7 +156,9 @@ class PolicyNode(Node):
     def run_realtime(self, executor, should_stop=None) -> None:
         """The realtime loop in this thread; callbacks run in the slack between ticks."""
         loop = self._loop or self.make_realtime_loop()
-        loop.run(should_stop, idle=lambda timeout_s: executor.spin_once(timeout_sec=timeout_s))
+        guard = self.callback_guard
+        loop.run(should_stop, idle=lambda timeout_s: guard.call(executor.spin_once,
+                                                                 timeout_sec=timeout_s))
 
     def start_realtime_loop(self) -> None:
         """The realtime loop in a thread of its own (for callers that spin elsewhere)."""
@@ -474,6 +477,9 @@ class PolicyNode(Node):
             "orientation_fallback_used": c.builder.counters.orientation_fallback_used,
             "velocity_first_sample": c.builder.counters.velocity_first_sample,
             **self.counters,
+            # A stop signal that ended a callback (ascento_core.callback_guard), not a fault.
+            "interrupted_callbacks": self.callback_guard.interrupted_callbacks,
+            "errors_after_shutdown": self.callback_guard.errors_after_shutdown,
         }
 
     def _maybe_publish_diagnostics(self, now_s: float) -> None:
@@ -535,12 +541,14 @@ def spin(node: PolicyNode, *, duration_s: float | None = None) -> None:
     executor.add_node(node)
     end = None if duration_s is None else time.monotonic() + duration_s
     expired = (lambda: False) if end is None else (lambda: time.monotonic() >= end)
+    guard = node.callback_guard
     try:
         if node.lockstep:
-            while rclpy.ok(context=node.context) and not expired():
-                executor.spin_once(timeout_sec=0.1)
+            while rclpy.ok(context=node.context) and not guard.stop_requested and not expired():
+                guard.call(executor.spin_once, timeout_sec=0.1)
         else:
-            node.run_realtime(executor, lambda: expired() or not rclpy.ok(context=node.context))
+            node.run_realtime(executor, lambda: (expired() or guard.stop_requested
+                                                 or not rclpy.ok(context=node.context)))
     finally:
         node.stop_realtime_loop()
         executor.remove_node(node)

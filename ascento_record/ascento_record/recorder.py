@@ -17,6 +17,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from ascento_core.callback_guard import init_ros, stop_signal_received
 from ascento_core.config import ConfigError, field, load_config_file, positive
 from ascento_core.paths import config_file
 from ascento_record.bag import BagWriter
@@ -116,7 +117,7 @@ def run(args) -> int:
         return 2
     bag_path = Path(args.output or f"runs/bags/ascento_{time.strftime('%Y%m%d_%H%M%S')}")
     bag_path.parent.mkdir(parents=True, exist_ok=True)
-    rclpy.init(args=None)
+    init_ros()
     node = rclpy.create_node("ascento_recorder", namespace=args.namespace or "")
     if args.use_sim_time:
         node.set_parameters([Parameter("use_sim_time", value=True)])
@@ -126,7 +127,8 @@ def run(args) -> int:
     node.get_logger().info(f"recording {len(config.topics)} topics into {bag_path}")
     deadline = time.monotonic() + args.duration if args.duration else None
     try:
-        while rclpy.ok() and (deadline is None or time.monotonic() < deadline):
+        while (rclpy.ok() and not stop_signal_received()
+               and (deadline is None or time.monotonic() < deadline)):
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

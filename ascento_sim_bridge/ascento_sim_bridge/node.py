@@ -31,6 +31,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
+from ascento_core.callback_guard import GuardedCallbacks, StopRequested, init_ros
 from ascento_core.cdr import CdrTemplate, imu_template, joint_state_template
 from ascento_core.config import ConfigError
 from ascento_core.qos import rclpy_profile
@@ -116,7 +117,7 @@ class LoopStats:
                 "period_error_ms_max": float(errors.max())}
 
 
-class SimNode(Node):
+class SimNode(GuardedCallbacks, Node):
     def __init__(self, config: SimConfig, *, sim: SimRobot | None = None, frame_hook=None,
                  node_name: str = "ascento_sim"):
         super().__init__(node_name)
@@ -331,11 +332,11 @@ class SimNode(Node):
         if self.lockstep:
             self._await_controller(executor)
         self.publish_sample(sim.sample(), episode_index)
-        while rclpy.ok(context=self.context) and (end_ns is None or sim.time_ns < end_ns):
+        while self._running() and (end_ns is None or sim.time_ns < end_ns):
             if self.lockstep:
                 self._await_command(executor, sim.time_ns)
             else:
-                executor.spin_once(timeout_sec=0.0)
+                self._spin_once(executor, 0.0)
             period_start_ns = sim.time_ns
             # Lockstep: the whole period first, then its samples back to back (a DDS write to a
             # reader that is awake costs a fraction of one that must wake it, measured).
@@ -380,16 +381,26 @@ class SimNode(Node):
             self._wall_anchor_ns = time.time_ns() - offset_ns
         return mono_anchor_ns
 
+    def _running(self) -> bool:
+        return rclpy.ok(context=self.context) and not self.callback_guard.stop_requested
+
+    def _spin_once(self, executor, timeout_s: float) -> None:
+        self.callback_guard.call(executor.spin_once, timeout_sec=timeout_s)
+        if self.callback_guard.stop_requested:
+            # A callback (or spin_once) met the stop: unwind now, as the interrupt would have,
+            # instead of finishing the period with publishes on a context that is going down.
+            raise StopRequested
+
     def _await_controller(self, executor) -> None:
         """Lockstep starts once a controller is matched (joint_states subscribed, joint_commands
         published), or after the wait."""
         deadline = time.monotonic() + self.config.lockstep_start_wait_s
-        while time.monotonic() < deadline and rclpy.ok(context=self.context):
+        while time.monotonic() < deadline and self._running():
             # joint_states carries the stamps a controller answers; imu is optional for it.
             if (self.joint_state_pub.get_subscription_count() > 0
                     and self.command_sub.get_publisher_count() > 0):
                 return
-            executor.spin_once(timeout_sec=0.01)
+            self._spin_once(executor, 0.01)
         self.get_logger().warning(f"lockstep: no controller matched within "
                                   f"{self.config.lockstep_start_wait_s} s; starting anyway")
 
@@ -399,7 +410,7 @@ class SimNode(Node):
         now = time.monotonic()
         deadline = now + self.config.lockstep_wait_timeout_s
         resend_at = now + self.config.lockstep_resend_after_s
-        while not self._answered:
+        while not self._answered and not self.callback_guard.stop_requested:
             now = time.monotonic()
             if now >= deadline:
                 self.stats.lockstep_timeouts += 1
@@ -411,15 +422,15 @@ class SimNode(Node):
                 self.imu_pub.publish(self._imu_cdr.to_bytes())
                 self.joint_state_pub.publish(self._joint_cdr.to_bytes())
                 resend_at = now + self.config.lockstep_resend_after_s
-            executor.spin_once(timeout_sec=max(0.0, min(deadline, resend_at) - now))
+            self._spin_once(executor, max(0.0, min(deadline, resend_at) - now))
         # Commands that were queued behind the awaited one must not land in the next period.
 
     def _sleep_until(self, executor, deadline_ns: int) -> None:
-        while True:
+        while not self.callback_guard.stop_requested:
             remaining = (deadline_ns - time.monotonic_ns()) * 1e-9
             if remaining <= 0:
                 return
-            executor.spin_once(timeout_sec=remaining)
+            self._spin_once(executor, remaining)
 
 
 def _diagonal(values) -> array.array:
@@ -465,7 +476,7 @@ def print_config_help() -> None:
 
 def run_node(config: SimConfig, *, sim: SimRobot | None = None, duration_s: float | None = None,
              frame_hook=None, ros_args: list[str] | None = None, on_exit=None) -> int:
-    rclpy.init(args=ros_args)
+    init_ros(args=ros_args)
     node = None
     try:
         node = SimNode(config, sim=sim, frame_hook=frame_hook)
@@ -473,7 +484,9 @@ def run_node(config: SimConfig, *, sim: SimRobot | None = None, duration_s: floa
 
         executor = EventsExecutor()
         executor.add_node(node)
-        node.run(executor, duration_s=duration_s)
+        # A stop signal, or a publish racing the context's shutdown, ends the run quietly
+        # (counted in the summary); any other error stays loud.
+        node.callback_guard.call(node.run, executor, duration_s=duration_s)
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
@@ -483,6 +496,8 @@ def run_node(config: SimConfig, *, sim: SimRobot | None = None, duration_s: floa
                        "lockstep_timeouts": node.stats.lockstep_timeouts,
                        "lockstep_resends": node.stats.lockstep_resends,
                        "stale_commands": node.stats.stale_commands,
+                       "interrupted_callbacks": node.callback_guard.interrupted_callbacks,
+                       "errors_after_shutdown": node.callback_guard.errors_after_shutdown,
                        "cpu_latency_request": cpu_latency_status(node.cpu_latency),
                        **node.stats.pacing_summary()}
             print("ascento_sim summary: " + json.dumps(summary), file=sys.stderr, flush=True)

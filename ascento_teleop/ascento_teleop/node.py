@@ -20,6 +20,7 @@ from rclpy.node import Node
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
+from ascento_core.callback_guard import GuardedCallbacks, init_ros
 from ascento_core.config import ConfigError, load_config_file
 from ascento_core.paths import config_file
 from ascento_core.qos import rclpy_profile
@@ -40,7 +41,7 @@ def open_reader(config: TeleopConfig, fd: int):
     return EvdevReader(fd, axes[:config.num_axes], config.evdev_button_codes[:config.num_buttons])
 
 
-class TeleopNode(Node):
+class TeleopNode(GuardedCallbacks, Node):
     def __init__(self, config: TeleopConfig, **node_options):
         super().__init__("ascento_teleop", **node_options)
         self.config = config
@@ -181,10 +182,11 @@ def run(args, ros_args=None) -> int:
     except ConfigError as error:
         print(f"ascento teleop: bad configuration: {error}", file=sys.stderr)
         return 2
-    rclpy.init(args=ros_args)
+    init_ros(args=ros_args)
     node = TeleopNode(config)
     try:
-        rclpy.spin(node)
+        while rclpy.ok(context=node.context) and not node.callback_guard.stop_requested:
+            rclpy.spin_once(node, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

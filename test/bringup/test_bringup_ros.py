@@ -37,5 +37,6 @@ def test_bringup_sim_stops_cleanly_on_sigint(untrained_actor):
     assert set(stopped) == {"sim", "policy"}
     assert all(how == "SIGINT" for _, how in stopped.values()), out
     assert stopped["sim"][0] == 0 and stopped["policy"][0] in POLICY_SIGINT_CODES, out
+    assert "Exception in '" not in out, out
     # clean = every child ended with 0
     assert process.returncode == (0 if all(code == 0 for code, _ in stopped.values()) else 1)

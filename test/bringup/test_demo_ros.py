@@ -12,10 +12,10 @@ from ascento_core.paths import models_dir
 pytestmark = pytest.mark.timeout(120)
 
 
-# The policy node sometimes ends with 1 on SIGINT: rclpy's EventsExecutor raises a RuntimeError
-# from spin_once when the context is shut down inside it (ascento_policy.node.spin), reported to
-# the policy's owner. 0 is the clean exit.
-POLICY_SIGINT_CODES = (0, 1)
+# SIGINT ends the policy node with 0: a KeyboardInterrupt inside a tick, or the RuntimeError that
+# rclpy's EventsExecutor raises from spin_once when the context is shut down inside it, is the
+# stop itself (ascento_core.callback_guard), not an error.
+POLICY_SIGINT_CODES = (0,)
 
 
 def stopped_children(out: str) -> dict:
@@ -60,6 +60,8 @@ def test_demo_runs_its_whole_sequence_and_prints_the_table(untrained_actor):
     assert stopped["sim"] == (0, "SIGINT"), out
     # The policy ends on SIGINT; its exit code is its own (see policy_clean_exit_codes).
     assert stopped["policy"][1] == "SIGINT" and stopped["policy"][0] in POLICY_SIGINT_CODES, out
+    # No KeyboardInterrupt raised inside a callback reaches the executor (logged FATAL there).
+    assert "Exception in '" not in out, out
     assert "lockstep_timeouts\": 0" in out
 
 
