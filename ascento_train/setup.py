@@ -25,6 +25,7 @@ setup(
             "train = ascento_train.train:add_parser",
             "eval = ascento_train.evaluate:add_parser",
             "export = ascento_train.export:add_parser",
+            "select = ascento_train.snapshots:add_parser",
         ],
         "ascento.benchmarks": [
             "train = ascento_train.bench:add_parser",

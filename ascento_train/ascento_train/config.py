@@ -202,6 +202,11 @@ class RunConfig:
     max_iterations: int = field(1500, "learning iterations", positive)
     save_interval_s: float = field(180.0, "checkpoint at most this often (and at the end)",
                                    positive)
+    snapshot_every_iterations: int = field(
+        0, "also keep the checkpoint of every N-th iteration as snapshots/checkpoint_<iter>.pt "
+        "(0 = none): PPO's stairs success swings by 10-20 points between nearby iterations, so "
+        "the shipped actor is picked by evaluating snapshots (`ascento select`)",
+        non_negative)
     torch_threads: int = field(1, "torch intra-op threads while collecting (the physics "
                                "threads run then)", positive)
     learn_torch_threads: int = field(2, "torch intra-op threads during the PPO update (the "

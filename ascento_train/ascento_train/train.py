@@ -136,6 +136,15 @@ def save_checkpoint(path: Path, alg, env, state: dict, config: TrainConfig) -> N
     os.replace(tmp, path)
 
 
+SNAPSHOT_DIR = "snapshots"
+
+
+def snapshot_path(run_dir: Path, iteration: int) -> Path:
+    folder = Path(run_dir) / SNAPSHOT_DIR
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder / f"checkpoint_{iteration:06d}.pt"
+
+
 def load_checkpoint(path: Path) -> dict:
     return torch.load(path, map_location="cpu", weights_only=False)
 
@@ -282,6 +291,9 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
             if time.monotonic() - last_save > config.run.save_interval_s:
                 save_checkpoint(checkpoint_path, alg, env, state, config)
                 last_save = time.monotonic()
+            every = config.run.snapshot_every_iterations
+            if every and state["iteration"] % every == 0:
+                save_checkpoint(snapshot_path(run_dir, state["iteration"]), alg, env, state, config)
         save_checkpoint(checkpoint_path, alg, env, state, config)
         result = {"iteration": state["iteration"], "env_steps": state["env_steps"],
                   "wall_time_s": state["wall_time_s"], "checkpoint": str(checkpoint_path),

@@ -81,5 +81,6 @@ run:
   seed: 1
   max_iterations: 1500
   save_interval_s: 180.0
+  snapshot_every_iterations: 200
   torch_threads: 1
   learn_torch_threads: 2

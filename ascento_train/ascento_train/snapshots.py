@@ -1,0 +1,135 @@
+"""``ascento select --run-dir DIR``: pick the actor to ship among a training run's snapshots.
+
+PPO's success on the stairs swings by 10-20 points between iterations a few hundred apart (v5:
+iteration 12446 67.4 % at 14 cm, iteration 12656 58.0 %, 500 trials each), so the run's last
+checkpoint is not the actor to ship. With ``run.snapshot_every_iterations`` the run keeps
+``snapshots/checkpoint_<iter>.pt``; this command exports each one (to a temporary folder, as
+``ascento export`` does), runs the paper's protocol on the chosen cells (default: single steps of
+14 / 18 / 22 cm with stair mode on, "other terrains" with stair mode on, 500 trials each) and
+prints one row per snapshot. The best is the highest mean success over the step cells among the
+snapshots whose other-terrains success is at least ``--min-other`` (target 1 of the training
+issue: 95 %); a tie goes to the later iteration. ``--export-best DIR`` exports that one.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+SNAPSHOT_PATTERN = re.compile(r"checkpoint_(\d+)\.pt$")
+DEFAULT_HEIGHTS_M = (0.14, 0.18, 0.22)
+
+
+def find_snapshots(run_dir: Path, since: int = 0, every: int = 1) -> list[tuple[int, Path]]:
+    """(iteration, path) of the run's snapshots from ``since`` on, every ``every``-th one, plus
+    the run's checkpoint.pt when it is newer than the last snapshot; oldest first."""
+    from ascento_train.train import CHECKPOINT_NAME, SNAPSHOT_DIR, load_checkpoint
+
+    run_dir = Path(run_dir)
+    found = []
+    for path in sorted((run_dir / SNAPSHOT_DIR).glob("checkpoint_*.pt")):
+        match = SNAPSHOT_PATTERN.search(path.name)
+        if match and int(match.group(1)) >= since:
+            found.append((int(match.group(1)), path))
+    found = found[::max(1, every)]
+    latest = run_dir / CHECKPOINT_NAME
+    if latest.exists():
+        iteration = int(load_checkpoint(latest)["iter"])
+        if iteration >= since and all(iteration != i for i, _ in found) and \
+                (not found or iteration > found[-1][0]):
+            found.append((iteration, latest))
+    return found
+
+
+def summarize(iteration: int, path: Path, result: dict) -> dict:
+    steps = [c for c in result["cells"] if c["terrain"] == "single_step"]
+    other = [c for c in result["cells"] if c["terrain"] == "other_terrains"]
+    return {"iteration": iteration, "checkpoint": str(path),
+            "steps": {f"{round(c['height_m'] * 100)}cm": c["success_rate"] for c in steps},
+            "step_falls": {f"{round(c['height_m'] * 100)}cm": c["fall_rate"] for c in steps},
+            "step_mean": float(np.mean([c["success_rate"] for c in steps])) if steps else None,
+            "other_terrains": other[0]["success_rate"] if other else None,
+            "wall_s": round(sum(c["wall_s"] for c in result["cells"]), 1)}
+
+
+def pick_best(rows: list[dict], min_other: float) -> dict | None:
+    """The row with the highest ``step_mean`` among those whose other-terrains success (when
+    measured) is at least ``min_other``; a tie goes to the later iteration."""
+    eligible = [r for r in rows if r["step_mean"] is not None
+                and (r["other_terrains"] is None or r["other_terrains"] >= min_other)]
+    if not eligible:
+        return None
+    return max(eligible, key=lambda r: (r["step_mean"], r["iteration"]))
+
+
+def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other: bool) -> dict:
+    from ascento_train.evaluate import run_protocol
+    from ascento_train.export import export_checkpoint
+
+    with tempfile.TemporaryDirectory(prefix="ascento_select_") as tmp:
+        export_checkpoint(path, Path(tmp))
+        return run_protocol(Path(tmp), trials, seed, heights, include_other=include_other,
+                            stair_modes=(True,))
+
+
+def format_row(row: dict) -> str:
+    steps = " ".join(f"{k} {100 * v:5.1f}%" for k, v in row["steps"].items())
+    other = "" if row["other_terrains"] is None else f" | other {100 * row['other_terrains']:5.1f}%"
+    return (f"it {row['iteration']:6d} | {steps} | mean {100 * row['step_mean']:5.1f}%{other} "
+            f"| {row['wall_s']} s")
+
+
+def run(args) -> int:
+    from ascento_train.export import export_checkpoint
+
+    snapshots = find_snapshots(args.run_dir, args.since, args.every)
+    if not snapshots:
+        print(f"ascento select: no snapshots in {args.run_dir}/snapshots (set "
+              f"run.snapshot_every_iterations) and no checkpoint.pt", file=sys.stderr)
+        return 2
+    heights = tuple(args.heights) if args.heights else DEFAULT_HEIGHTS_M
+    rows = []
+    for iteration, path in snapshots:
+        result = evaluate_snapshot(path, args.trials, args.seed, heights, not args.no_other)
+        rows.append(summarize(iteration, path, result))
+        if not args.json:
+            print(format_row(rows[-1]), flush=True)
+    best = pick_best(rows, args.min_other)
+    if best is not None and args.export_best:
+        export_checkpoint(Path(best["checkpoint"]), args.export_best)
+    out = {"run_dir": str(args.run_dir), "trials": args.trials, "seed": args.seed,
+           "heights_m": list(heights), "min_other": args.min_other, "rows": rows, "best": best,
+           "exported_to": str(args.export_best) if best is not None and args.export_best else None}
+    if args.json:
+        print(json.dumps(out))
+    elif best is None:
+        print(f"no snapshot has other terrains >= {100 * args.min_other:.0f} %")
+    else:
+        print(f"best: iteration {best['iteration']} ({best['checkpoint']})"
+              + (f", exported to {args.export_best}" if args.export_best else ""))
+    return 0 if best is not None else 1
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser("select", help="evaluate a run's snapshots, pick the best",
+                                   description=__doc__,
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--run-dir", type=Path, required=True, help="training run folder")
+    parser.add_argument("--trials", type=int, default=500, help="trials per cell")
+    parser.add_argument("--seed", type=int, default=12345)
+    parser.add_argument("--heights", type=float, nargs="*", default=None,
+                        help="step heights, m (default 0.14 0.18 0.22)")
+    parser.add_argument("--no-other", action="store_true", help="skip the other-terrains cell")
+    parser.add_argument("--min-other", type=float, default=0.95,
+                        help="least other-terrains success of an eligible snapshot")
+    parser.add_argument("--since", type=int, default=0, help="first iteration considered")
+    parser.add_argument("--every", type=int, default=1, help="every N-th snapshot only")
+    parser.add_argument("--export-best", type=Path, default=None,
+                        help="export the best snapshot into this folder")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.set_defaults(func=run)

@@ -1,0 +1,60 @@
+"""Snapshots of a training run and ``ascento select``: every N-th iteration is kept, each one
+is exported and evaluated, and the best is picked by the stated rule."""
+import json
+
+import pytest
+
+from ascento_train.export import load_exported
+from ascento_train.snapshots import find_snapshots, pick_best
+from ascento_train.train import train
+
+from conftest import small_config
+
+
+def row(iteration, step_mean, other):
+    return {"iteration": iteration, "step_mean": step_mean, "other_terrains": other}
+
+
+def test_pick_best_takes_the_highest_step_mean_among_snapshots_good_on_other_terrains():
+    rows = [row(100, 0.50, 0.97), row(200, 0.70, 0.90), row(300, 0.60, 0.96),
+            row(400, 0.55, 0.99)]
+    assert pick_best(rows, 0.95)["iteration"] == 300  # 200 is better on steps but < 95 % other
+    assert pick_best(rows, 0.0)["iteration"] == 200
+    assert pick_best(rows, 0.999) is None
+
+
+def test_pick_best_breaks_a_tie_towards_the_later_iteration_and_allows_unmeasured_other():
+    assert pick_best([row(100, 0.5, None), row(200, 0.5, None)], 0.95)["iteration"] == 200
+
+
+@pytest.fixture(scope="module")
+def run_with_snapshots(tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("run")
+    train(small_config(run={"max_iterations": 3, "snapshot_every_iterations": 2}), run_dir,
+          quiet=True)
+    return run_dir
+
+
+def test_a_run_keeps_every_nth_iteration_and_select_finds_them_with_the_latest(run_with_snapshots):
+    names = sorted(p.name for p in (run_with_snapshots / "snapshots").iterdir())
+    assert names == ["checkpoint_000002.pt"]
+    found = find_snapshots(run_with_snapshots)
+    assert [i for i, _ in found] == [2, 3]  # the snapshot, then checkpoint.pt (iteration 3)
+    assert found[-1][1].name == "checkpoint.pt"
+    assert [i for i, _ in find_snapshots(run_with_snapshots, since=3)] == [3]
+
+
+def test_select_evaluates_each_snapshot_and_exports_the_best(run_with_snapshots, tmp_path,
+                                                            capsys):
+    from ascento_core.cli import main
+
+    best_dir = tmp_path / "best"
+    code = main(["select", "--run-dir", str(run_with_snapshots), "--trials", "2",
+                 "--heights", "0.14", "--no-other", "--export-best", str(best_dir), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert [r["iteration"] for r in out["rows"]] == [2, 3]
+    assert all(set(r["steps"]) == {"14cm"} and r["other_terrains"] is None for r in out["rows"])
+    assert out["best"] == pick_best(out["rows"], 0.95)
+    _, contract = load_exported(best_dir)
+    assert contract.training["iterations"] == out["best"]["iteration"]
