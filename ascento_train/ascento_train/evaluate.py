@@ -292,17 +292,22 @@ def run(args) -> int:
     return 0
 
 
+def add_protocol_arguments(parser, *, trials: int, heights_m) -> None:
+    """The protocol's options, shared by ``ascento eval`` and ``ascento select``."""
+    parser.add_argument("--trials", type=int, default=trials, help="trials per cell")
+    parser.add_argument("--seed", type=int, default=12345)
+    parser.add_argument("--heights", type=float, nargs="*", default=None,
+                        help=f"step heights, m (default {' '.join(f'{h:g}' for h in heights_m)})")
+    parser.add_argument("--no-other", action="store_true", help="skip the other-terrains cells")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
 def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("eval", help="evaluate an exported actor (paper protocol)",
                                    description=__doc__,
                                    formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policy", type=Path, required=True, help="exported actor folder")
-    parser.add_argument("--trials", type=int, default=2000, help="trials per cell")
-    parser.add_argument("--seed", type=int, default=12345)
-    parser.add_argument("--heights", type=float, nargs="*", default=None,
-                        help="step heights, m (default 0.14 0.18 0.22 0.26 0.30)")
-    parser.add_argument("--no-other", action="store_true", help="skip the other-terrains cells")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_protocol_arguments(parser, trials=2000, heights_m=STEP_HEIGHTS_M)
     parser.add_argument("--no-write", action="store_true", help="do not write eval.* files")
     parser.add_argument("--record", action="store_true",
                         help="also store the results in metadata.json's evaluation record")

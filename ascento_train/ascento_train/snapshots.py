@@ -119,17 +119,14 @@ def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("select", help="evaluate a run's snapshots, pick the best",
                                    description=__doc__,
                                    formatter_class=argparse.RawDescriptionHelpFormatter)
+    from ascento_train.evaluate import add_protocol_arguments
+
     parser.add_argument("--run-dir", type=Path, required=True, help="training run folder")
-    parser.add_argument("--trials", type=int, default=500, help="trials per cell")
-    parser.add_argument("--seed", type=int, default=12345)
-    parser.add_argument("--heights", type=float, nargs="*", default=None,
-                        help="step heights, m (default 0.14 0.18 0.22)")
-    parser.add_argument("--no-other", action="store_true", help="skip the other-terrains cell")
+    add_protocol_arguments(parser, trials=500, heights_m=DEFAULT_HEIGHTS_M)
     parser.add_argument("--min-other", type=float, default=0.95,
                         help="least other-terrains success of an eligible snapshot")
     parser.add_argument("--since", type=int, default=0, help="first iteration considered")
     parser.add_argument("--every", type=int, default=1, help="every N-th snapshot only")
     parser.add_argument("--export-best", type=Path, default=None,
                         help="export the best snapshot into this folder")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=run)
