@@ -7,3 +7,11 @@
 # still keeping every std off the collapse that stalled learning at iteration 2877 (0.004).
 ppo:
   min_action_std: 0.12
+  # From iteration ~13700: snapshots 300 iterations apart still differed by 10-20 points at
+  # 14 cm (500-trial checks: 67.4, 58.0, 48.8, 53.2 %), a sign of noisy updates: the batch is
+  # 512 envs x 24 steps (the paper: 4096 x 24) while each update still moves the policy by the
+  # full KL target. Twice the batch per update and half the KL target.
+  num_steps_per_env: 48
+  desired_kl: 0.005
+run:
+  snapshot_every_iterations: 100
