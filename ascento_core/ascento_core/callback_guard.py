@@ -92,22 +92,18 @@ class CallbackGuard:
         """A callback met a stop, or the process got its stop signal."""
         return self._stop_requested or _stop_signal.is_set()
 
-    @stop_requested.setter
-    def stop_requested(self, value: bool) -> None:
-        self._stop_requested = bool(value)
-
     def _swallow(self, error: BaseException) -> bool:
         if isinstance(error, StopRequested):
-            self.stop_requested = True
+            self._stop_requested = True
             return True
         if isinstance(error, KeyboardInterrupt):
             self.interrupted_callbacks += 1
-            self.stop_requested = True
+            self._stop_requested = True
             return True
         if isinstance(error, Exception) and not self._context_ok():
             self.errors_after_shutdown += 1
             self.last_error_after_shutdown = f"{type(error).__name__}: {error}"
-            self.stop_requested = True
+            self._stop_requested = True
             return True
         return False
 
@@ -148,6 +144,7 @@ class CallbackGuard:
         return guarded
 
     def summary(self) -> dict:
+        """The fields the nodes' summary lines carry."""
         return {"stop_requested": self.stop_requested, "stop_signal": stop_signal_name(),
                 "interrupted_callbacks": self.interrupted_callbacks,
                 "errors_after_shutdown": self.errors_after_shutdown}

@@ -477,9 +477,8 @@ class PolicyNode(GuardedCallbacks, Node):
             "orientation_fallback_used": c.builder.counters.orientation_fallback_used,
             "velocity_first_sample": c.builder.counters.velocity_first_sample,
             **self.counters,
-            # A stop signal that ended a callback (ascento_core.callback_guard), not a fault.
-            "interrupted_callbacks": self.callback_guard.interrupted_callbacks,
-            "errors_after_shutdown": self.callback_guard.errors_after_shutdown,
+            # How the process was stopped (ascento_core.callback_guard), not faults.
+            **self.callback_guard.summary(),
         }
 
     def _maybe_publish_diagnostics(self, now_s: float) -> None:

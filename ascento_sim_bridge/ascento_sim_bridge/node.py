@@ -496,8 +496,7 @@ def run_node(config: SimConfig, *, sim: SimRobot | None = None, duration_s: floa
                        "lockstep_timeouts": node.stats.lockstep_timeouts,
                        "lockstep_resends": node.stats.lockstep_resends,
                        "stale_commands": node.stats.stale_commands,
-                       "interrupted_callbacks": node.callback_guard.interrupted_callbacks,
-                       "errors_after_shutdown": node.callback_guard.errors_after_shutdown,
+                       **node.callback_guard.summary(),
                        "cpu_latency_request": cpu_latency_status(node.cpu_latency),
                        **node.stats.pacing_summary()}
             print("ascento_sim summary: " + json.dumps(summary), file=sys.stderr, flush=True)

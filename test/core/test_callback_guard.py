@@ -189,3 +189,10 @@ def test_a_loops_own_stop_requested_unwinds_quietly_without_being_counted():
     assert guard.call(loop) is None
     assert guard.stop_requested
     assert guard.interrupted_callbacks == 0 and guard.errors_after_shutdown == 0
+
+
+def test_the_summary_reports_the_stop_and_its_counters():
+    guard = CallbackGuard(lambda: True)
+    guard.wrap(lambda msg: (_ for _ in ()).throw(KeyboardInterrupt))(None)
+    assert guard.summary() == {"stop_requested": True, "stop_signal": None,
+                               "interrupted_callbacks": 1, "errors_after_shutdown": 0}
