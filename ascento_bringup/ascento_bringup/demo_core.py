@@ -14,7 +14,7 @@ import numpy as np
 
 from ascento_core.math3d import projected_gravity, yaw_from_quat
 from ascento_core.observation import goal_direction, heading_error
-from ascento_core.terrain import Terrain
+from ascento_core.terrain import Terrain, support_height_m
 
 from ascento_bringup.settings import DemoConfig
 
@@ -143,7 +143,10 @@ class DemoMonitorCore:
         self._last_t_s = t
         position = np.asarray(sample.position_m, dtype=np.float64)
         pitch, tilt = base_pitch_and_tilt_rad(sample.orientation_wxyz)
-        ground = float(self.terrain.height_at(np.array(position[0]), np.array(position[1])))
+        yaw = yaw_from_quat(np.asarray(sample.orientation_wxyz, dtype=np.float64))
+        ground = float(support_height_m(self.terrain.height_at, np.array(position[0]),
+                                        np.array(position[1]), yaw,
+                                        self.config.fall_support_reach_m))
         distance = self.script.distance_to_goal_m(position)
         self.last_distance_m = distance
         phase = self.script.phase_at(t)

@@ -66,8 +66,13 @@ class DemoConfig:
     table_period_s: float = field(0.5, "one table row per this many sim seconds", check=positive)
     fall_tilt_rad: float = field(1.05, "fell: base tilt (angle of base z from world z) above "
                                  "this (training's max_tilt_rad)", check=in_range(0.2, 3.0))
-    fall_min_height_m: float = field(0.15, "fell: base height above the terrain below this "
-                                     "(training's min_base_height_m)", check=in_range(0.0, 0.5))
+    fall_min_height_m: float = field(0.15, "fell: base height above the ground it stands over "
+                                     "below this (training's min_base_height_m)",
+                                     check=in_range(0.0, 0.5))
+    fall_support_reach_m: float = field(0.25, "the ground the base stands over is the lowest "
+                                        "terrain at the base and this far ahead, behind, left "
+                                        "and right of it (training's low_base_support_reach_m)",
+                                        check=in_range(0.0, 1.0))
     end_on_fall: bool = field(True, "end the demo fall_linger_s after a fall instead of running "
                               "the rest of the sequence")
     fall_linger_s: float = field(1.0, "sim seconds shown after a fall before the demo ends",

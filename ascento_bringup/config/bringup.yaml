@@ -25,6 +25,7 @@ bringup:
     table_period_s: 0.5
     fall_tilt_rad: 1.05
     fall_min_height_m: 0.15
+    fall_support_reach_m: 0.25
     end_on_fall: true
     fall_linger_s: 1.0
     wall_timeout_s: 300.0

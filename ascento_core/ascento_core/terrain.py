@@ -476,3 +476,35 @@ def terrain_for_level(column_kind: str, level: int, num_levels: int = CURRICULUM
                             noise_m=_ramp(ROUGH_NOISE_RAMP_M, level, num_levels))
     return make_terrain("obstacles", seed,
                         height_max_m=_ramp(OBSTACLE_HEIGHT_RAMP_M, level, num_levels))
+
+
+def support_height_m(height_at: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                     x_m: np.ndarray, y_m: np.ndarray, yaw_rad: np.ndarray,
+                     reach_m: float) -> np.ndarray:
+    """Height of the ground a base at (x, y) stands over: the lowest terrain at the point and at
+    ``reach_m`` ahead, behind, left and right of it in the heading (yaw) frame; shape of ``x_m``.
+
+    Why not the terrain straight under the base origin: a robot crossing a step edge at its
+    normal ride height has its wheels still on the lower floor while its base origin is
+    already over the top, so "height above the terrain under the base" drops by the step's
+    height for a moment (a 22 cm step and a 0.36 m ride height read 0.14 m) and a low-base
+    check calls that a fall. Over flat ground, slopes and pyramids this differs from the point
+    value by at most ``reach_m`` times the slope. ``reach_m`` 0 is the point value.
+
+    ``height_at(x, y)`` takes broadcastable arrays (``Terrain.height_at``, or training's batched
+    height-grid lookup with the env index bound).
+    """
+    if reach_m < 0.0:
+        raise TerrainError(f"reach_m must be >= 0, got {reach_m!r}")
+    x = np.asarray(x_m, dtype=np.float64)
+    y = np.asarray(y_m, dtype=np.float64)
+    if reach_m == 0.0:
+        return np.asarray(height_at(x, y), dtype=np.float64)
+    yaw = np.asarray(yaw_rad, dtype=np.float64)
+    c, s = np.cos(yaw)[..., None], np.sin(yaw)[..., None]
+    # The point itself, then +-reach along the heading's x and y axes.
+    ahead = np.array([0.0, 1.0, -1.0, 0.0, 0.0]) * reach_m
+    left = np.array([0.0, 0.0, 0.0, 1.0, -1.0]) * reach_m
+    px = x[..., None] + c * ahead - s * left
+    py = y[..., None] + s * ahead + c * left
+    return np.asarray(height_at(px, py), dtype=np.float64).min(axis=-1)

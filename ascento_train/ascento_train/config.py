@@ -99,7 +99,14 @@ class TaskConfig:
         "is in the training distribution", in_range(0, 1))
     max_tilt_rad: float = field(1.05, "terminate when the base tilts more than this", positive)
     min_base_height_m: float = field(0.15, "terminate when the base origin is lower than this "
-                                     "above the terrain", positive)
+                                     "above the ground it stands over (see "
+                                     "low_base_support_reach_m)", positive)
+    low_base_support_reach_m: float = field(
+        0.25, "the low-base check measures the base's height above the lowest terrain at the "
+        "base origin and this far ahead, behind, left and right of it (heading frame), so that "
+        "a base crossing a step edge at ride height, wheels still below, is not a fall; 0 = "
+        "the terrain under the origin only (actors up to v5 were trained with 0)",
+        non_negative)
 
 
 @dataclass

@@ -20,6 +20,7 @@ class Curriculum:
         self.levels = rng.integers(0, start_level_max + 1, size=num_envs)
         self.randomized_at_top = 0
         self.reassigned_on_load = 0
+        self.resized_on_load: tuple[int, int] | None = None  # (saved, now) env counts
 
     def update(self, env_ids: np.ndarray, final_distance_m: np.ndarray) -> None:
         env_ids = np.asarray(env_ids, dtype=np.int64)
@@ -48,17 +49,35 @@ class Curriculum:
 
     def load_state_dict(self, state: dict) -> None:
         levels = np.asarray(state["levels"], dtype=np.int64)
+        saved_columns = np.asarray(state.get("columns", self.columns), dtype=np.int64)
+        self.resized_on_load = None
         if levels.shape != self.levels.shape:
-            return  # different env count: keep fresh levels (logged by the caller)
+            self.levels = self._levels_drawn_from(np.minimum(levels, self.num_levels - 1),
+                                                  saved_columns)
+            self.resized_on_load = (int(levels.size), int(self.levels.size))
+            self.reassigned_on_load = 0
+            self.randomized_at_top = int(state.get("randomized_at_top", 0))
+            return
         levels = np.minimum(levels, self.num_levels - 1)
         # An env whose column changed (other column weights) starts its new column afresh:
         # a level earned on a slope says nothing about a step.
-        saved_columns = np.asarray(state.get("columns", self.columns), dtype=np.int64)
         moved = saved_columns != self.columns
         self.reassigned_on_load = int(moved.sum())
         levels[moved] = self.rng.integers(0, self.start_level_max + 1, size=int(moved.sum()))
         self.levels = levels
         self.randomized_at_top = int(state.get("randomized_at_top", 0))
+
+    def _levels_drawn_from(self, saved_levels: np.ndarray, saved_columns: np.ndarray) -> np.ndarray:
+        """A different env count (a resume with more or fewer envs): each env draws its level
+        from the saved levels of its own column, so that every column keeps its level spread;
+        a column the checkpoint had no env on starts afresh."""
+        levels = self.rng.integers(0, self.start_level_max + 1, size=self.columns.size)
+        for c in np.unique(self.columns):
+            pool = saved_levels[saved_columns == c]
+            mine = np.flatnonzero(self.columns == c)
+            if pool.size:
+                levels[mine] = self.rng.choice(pool, size=mine.size)
+        return levels
 
 
 def column_assignment(num_envs: int, num_columns: int,

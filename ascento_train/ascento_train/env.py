@@ -19,6 +19,7 @@ from ascento_core.math3d import (projected_gravity, quat_from_yaw, quat_multiply
 from ascento_core.observation import (ACTOR_TERMS, ActorObservationInputs, build_actor_observation,
                                       goal_direction, heading_error, observation_size)
 from ascento_core.robot import load_robot
+from ascento_core.terrain import support_height_m
 
 from ascento_train import rewards as R
 from ascento_train.config import TrainConfig
@@ -33,6 +34,11 @@ SCAN_Y_M = np.linspace(-0.5, 0.5, 11)
 _SX, _SY = np.meshgrid(SCAN_X_M, SCAN_Y_M, indexing="ij")
 SCAN_POINTS = np.stack([_SX.ravel(), _SY.ravel()], axis=-1)  # (187, 2)
 CONTACT_WINDOW_STEPS = 5
+# Why an episode ended early, in the order the checks are reported (the first that holds);
+# episodes["cause"] holds the index, -1 for a time-out. physics_reset: NaN or exploded state.
+TERMINATION_CAUSES = ("base_contact", "thigh_contact", "tilt", "low_base", "off_tile",
+                      "physics_reset")
+PHYSICS_RESET_CAUSE = TERMINATION_CAUSES.index("physics_reset")
 
 # Privileged terms (critic only): name, size, scale (paper's Table, "Privileged Information").
 PRIVILEGED_TERMS = (
@@ -178,6 +184,7 @@ class AscentoStairEnv:
                                                config.rewards.pos_bias_running_mean_episodes)
         self.counters = {"physics_resets": 0, "clipped_actions": 0, "ctrl_outside_range": 0,
                          "falls": 0, "time_outs": 0, "off_tile": 0, "pushes": 0}
+        self.termination_cause = np.full(self.num_envs, -1)
         # Evaluation forces the stair mode of a cell (bool on/off); None = the tile's own.
         self.stair_mode_override: float | None = None
         # Evaluation stops simulating envs whose trial is over (None = step all).
@@ -373,6 +380,11 @@ class AscentoStairEnv:
         quat[bad] = (1.0, 0.0, 0.0, 0.0)
         base_xy = qpos[:, :2]
         ground = self.tiles.heights.lookup(self.tile_ids, base_xy[:, 0], base_xy[:, 1])
+        yaw = yaw_from_quat(quat)
+        tile_ids = self.tile_ids
+        support = support_height_m(
+            lambda x, y: self.tiles.heights.lookup(tile_ids, x, y), base_xy[:, 0], base_xy[:, 1],
+            yaw, self.cfg.task.low_base_support_reach_m)
         joint_pos = qpos[:, self.joints.qpos]
         joint_vel = (joint_pos - self.prev_joint_pos) / self.dt
         force = sd[:, self.sensors.wheel_force]
@@ -381,11 +393,12 @@ class AscentoStairEnv:
         return {"bad": bad, "qpos": qpos, "qvel": qvel, "quat": quat, "base_xy": base_xy,
                 "wheel_force": force,
                 "base_z": qpos[:, 2], "ground": ground, "height": qpos[:, 2] - ground,
+                "height_above_support": qpos[:, 2] - support,
                 "lin_vel_world": qvel[:, :3], "gyro": qvel[:, 3:6],
                 "joint_pos": joint_pos, "joint_vel": joint_vel,
                 "torque": sd[:, self.sensors.actuator_force],
                 "body_contacts": self.physics.sensordata_max[:, self.sensors.body_contacts],
-                "yaw": yaw_from_quat(quat)}
+                "yaw": yaw}
 
     def _rewards(self, s: dict, action: np.ndarray):
         rc, task, dt = self.cfg.rewards, self.cfg.task, self.dt
@@ -438,15 +451,21 @@ class AscentoStairEnv:
         return sum(terms.values()), terms
 
     def _terminations(self, s: dict) -> np.ndarray:
+        """Which envs fell; ``self.termination_cause`` gets each one's cause (TERMINATION_CAUSES
+        index, the first that holds in that order; -1 = none)."""
         task = self.cfg.task
         gravity_z = projected_gravity(s["quat"])[:, 2]
-        tilted = gravity_z > -np.cos(task.max_tilt_rad)
-        low = s["height"] < task.min_base_height_m
-        touching = s["body_contacts"].max(axis=1) > 0
+        contacts = s["body_contacts"] > 0  # base, left thigh, right thigh
         limit = self.tiles.half_extent_m - 0.3
-        off = (np.abs(s["base_xy"]) > limit).any(axis=1)
-        self.counters["off_tile"] += int(off.sum())
-        return tilted | low | touching | off
+        conditions = np.stack([
+            contacts[:, 0], contacts[:, 1] | contacts[:, 2],
+            gravity_z > -np.cos(task.max_tilt_rad),
+            s["height_above_support"] < task.min_base_height_m,
+            (np.abs(s["base_xy"]) > limit).any(axis=1)])
+        fell = conditions.any(axis=0)
+        self.termination_cause = np.where(fell, conditions.argmax(axis=0), -1)
+        self.counters["off_tile"] += int(conditions[4].sum())
+        return fell
 
     def _finish_episodes(self, done, time_out, s, terms) -> dict:
         ids = np.flatnonzero(done)
@@ -467,6 +486,8 @@ class AscentoStairEnv:
         extras["episodes"] = {
             "env_ids": ids, "final_distance": final, "success": final < self.cfg.task.success_radius_m,
             "column": self.curriculum.columns[ids], "fell": fell, "full": full,
+            "cause": np.where(fell, np.where(s["bad"][ids], PHYSICS_RESET_CAUSE,
+                                             self.termination_cause[ids]), -1),
             "length_s": self.step_count[ids] * self.dt,
             "sums": {k: v[ids].copy() for k, v in self.episode_sums.items()},
         }

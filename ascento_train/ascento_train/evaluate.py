@@ -5,6 +5,10 @@ all levels), each with stair mode on and off; ``--trials`` episodes per cell (20
 robot per trial, success = base within 20 cm of the goal at the end of the 6 s episode. The
 actor runs from its exported TorchScript file and metadata, as deployed: no observation noise,
 no pushes, no delay; friction, mass and motor strength are drawn from the training ranges.
+A trial fails on a fall: base or thigh contact, tilt, a low base or leaving the tile, with the
+protocol's definitions (``config/train.yaml``'s ``task`` section as it is now, not the actor's
+training record: every actor is measured by the same rule); each cell counts its falls by
+cause (``fall_causes``).
 Prints one JSON object (``cells``), writes eval.json, eval.md (paper's table) and eval.png.
 """
 from __future__ import annotations
@@ -65,7 +69,7 @@ def cell_terrains(config, terrain: str, height_m: float | None, seed: int):
 
 def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None,
                   stair_mode: bool, trials: int, seed: int) -> dict:
-    from ascento_train.env import AscentoStairEnv
+    from ascento_train.env import TERMINATION_CAUSES, AscentoStairEnv
 
     terrains, stairs = cell_terrains(config, terrain, height_m, seed)
     tiles = EvalTiles(terrains, stairs, config.terrain.height_grid_resolution_m)
@@ -78,6 +82,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
     obs = env.get_observations()["policy"]
     result = np.full(trials, np.nan)
     fell = np.zeros(trials, dtype=bool)
+    cause = np.full(trials, -1)
     clip = contract.action_clip
     # Where step trials fail (docs/training.md): the base's farthest advance past the riser, its
     # highest rise, and its height on the last state of the trial (the state before the step
@@ -106,6 +111,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                 first = np.isnan(result[ids])
                 result[ids[first]] = episodes["final_distance"][first]
                 fell[ids[first]] = episodes["fell"][first]
+                cause[ids[first]] = episodes["cause"][first]
                 env.active_envs = np.isnan(result)
             if not np.isnan(result).any():
                 break
@@ -114,7 +120,9 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             "height_m": height_m, "stair_mode": bool(stair_mode), "trials": int(trials),
             "success_rate": float(success.mean()), "fall_rate": float(fell.mean()),
             "median_final_distance_m": float(np.median(np.where(np.isfinite(result), result, 99.0))),
-            "wall_s": round(time.monotonic() - t0, 2)}
+            "wall_s": round(time.monotonic() - t0, 2),
+            "fall_causes": {name: float((cause == i).mean())
+                            for i, name in enumerate(TERMINATION_CAUSES) if (cause == i).any()}}
     if riser_x is not None:
         cell.update(step_outcomes(success, fell, max_advance, max_rise, last_rise, height_m))
     return cell
@@ -135,12 +143,20 @@ def step_outcomes(success, fell, max_advance_m, max_rise_m, last_rise_m, height_
             "max_base_rise_m_p50": float(np.median(max_rise_m))}
 
 
-def evaluation_config(contract):
+def evaluation_config(contract, low_base_support_reach_m: float | None = None):
     from ascento_core.config import load_config
     from ascento_train.config import TrainConfig, load_train_config
 
+    protocol = load_train_config().task
     recorded = contract.training.get("config") if isinstance(contract.training, dict) else None
     config = load_config(TrainConfig, recorded) if recorded else load_train_config()
+    # What counts as a fall is the protocol's, whatever the actor was trained with.
+    config.task.max_tilt_rad = protocol.max_tilt_rad
+    config.task.min_base_height_m = protocol.min_base_height_m
+    config.task.low_base_support_reach_m = (protocol.low_base_support_reach_m
+                                            if low_base_support_reach_m is None
+                                            else float(low_base_support_reach_m))
+    config.task.success_radius_m = protocol.success_radius_m
     # Deployment conditions: the actor decodes with the contract's scales; the ablation switch
     # "no bool" is replaced by the cell's stair mode.
     config.actions.leg_scale_rad = next(a["scale"] for a in contract.actions if a["kind"] == "position")
@@ -155,12 +171,12 @@ def evaluation_config(contract):
 
 def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
                  heights=STEP_HEIGHTS_M, include_other: bool = True, stair_modes=(True, False),
-                 progress=None) -> dict:
+                 progress=None, low_base_support_reach_m: float | None = None) -> dict:
     from ascento_train.export import load_exported
 
     torch.set_num_threads(1)
     policy, contract = load_exported(policy_dir)
-    config = evaluation_config(contract)
+    config = evaluation_config(contract, low_base_support_reach_m)
     cells = []
     for mode in stair_modes:
         for h in heights:
@@ -172,7 +188,8 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
             if progress:
                 progress(cells[-1])
     return {"policy": str(policy_dir), "fingerprint": contract.fingerprint, "trials": trials,
-            "seed": seed, "success_radius_m": config.task.success_radius_m, "cells": cells}
+            "seed": seed, "success_radius_m": config.task.success_radius_m,
+            "low_base_support_reach_m": config.task.low_base_support_reach_m, "cells": cells}
 
 
 def markdown_table(result: dict, name: str = "") -> str:
@@ -210,6 +227,18 @@ def markdown_table(result: dict, name: str = "") -> str:
                 f"{100 * c['success_rate']:.1f} | {100 * c['fall_rate']:.1f} | "
                 f"{100 * c['on_top_off_goal_rate']:.1f} | {100 * c['tried_not_up_rate']:.1f} | "
                 f"{100 * c['reached_riser_rate']:.1f} | {100 * c['max_base_rise_m_p50']:.1f} |")
+    cause_cells = [c for c in result["cells"] if "fall_causes" in c]
+    if cause_cells:
+        from ascento_train.env import TERMINATION_CAUSES
+
+        lines += ["", "Falls by cause (% of trials; the first check that held, in this order; "
+                  f"low base: under the support within {result.get('low_base_support_reach_m', 0):g} m):", "",
+                  "| cell | stair mode | fell | " + " | ".join(n.replace("_", " ") for n in TERMINATION_CAUSES) + " |",
+                  "|" + "---|" * (3 + len(TERMINATION_CAUSES))]
+        for c in cause_cells:
+            where = "other terrains" if c["height_m"] is None else f"{round(c['height_m'] * 100)} cm"
+            lines.append(f"| {where} | {'on' if c['stair_mode'] else 'off'} | {100 * c['fall_rate']:.1f} | "
+                         + " | ".join(f"{100 * c['fall_causes'].get(n, 0.0):.1f}" for n in TERMINATION_CAUSES) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -275,7 +304,8 @@ def run(args) -> int:
     heights = STEP_HEIGHTS_M if args.heights is None else tuple(args.heights)
     try:
         result = run_protocol(args.policy, args.trials, args.seed, heights,
-                              include_other=not args.no_other, progress=progress)
+                              include_other=not args.no_other, progress=progress,
+                              low_base_support_reach_m=args.low_base_support_reach_m)
     except (ContractError, FileNotFoundError) as error:
         print(f"ascento eval: {error}", file=sys.stderr)
         return 2
@@ -299,6 +329,10 @@ def add_protocol_arguments(parser, *, trials: int, heights_m) -> None:
     parser.add_argument("--heights", type=float, nargs="*", default=None,
                         help=f"step heights, m (default {' '.join(f'{h:g}' for h in heights_m)})")
     parser.add_argument("--no-other", action="store_true", help="skip the other-terrains cells")
+    parser.add_argument("--low-base-support-reach-m", type=float, default=None,
+                        help="the low-base fall check's reach (task.low_base_support_reach_m; "
+                        "default: config/train.yaml's; 0 = the rule actors up to v5 were "
+                        "measured with)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 

@@ -67,14 +67,16 @@ def pick_best(rows: list[dict], min_other: float) -> dict | None:
     return max(eligible, key=lambda r: (r["step_mean"], r["iteration"]))
 
 
-def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other: bool) -> dict:
+def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other: bool,
+                      low_base_support_reach_m: float | None = None) -> dict:
     from ascento_train.evaluate import run_protocol
     from ascento_train.export import export_checkpoint
 
     with tempfile.TemporaryDirectory(prefix="ascento_select_") as tmp:
         export_checkpoint(path, Path(tmp))
         return run_protocol(Path(tmp), trials, seed, heights, include_other=include_other,
-                            stair_modes=(True,))
+                            stair_modes=(True,),
+                            low_base_support_reach_m=low_base_support_reach_m)
 
 
 def format_row(row: dict) -> str:
@@ -95,7 +97,8 @@ def run(args) -> int:
     heights = tuple(args.heights) if args.heights else DEFAULT_HEIGHTS_M
     rows = []
     for iteration, path in snapshots:
-        result = evaluate_snapshot(path, args.trials, args.seed, heights, not args.no_other)
+        result = evaluate_snapshot(path, args.trials, args.seed, heights, not args.no_other,
+                                   args.low_base_support_reach_m)
         rows.append(summarize(iteration, path, result))
         if not args.json:
             print(format_row(rows[-1]), flush=True)

@@ -176,6 +176,10 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
         check_resume_compatible(checkpoint, env, resume)
         alg.load(checkpoint, None, strict=True)
         env.curriculum.load_state_dict(checkpoint["curriculum"])
+        if env.curriculum.resized_on_load:
+            saved, now = env.curriculum.resized_on_load
+            print(f"[train] the checkpoint has {saved} envs, this run {now}: each env draws its "
+                  f"curriculum level from the saved levels of its column", flush=True)
         if env.curriculum.reassigned_on_load:
             print(f"[train] column weights differ from the checkpoint's: "
                   f"{env.curriculum.reassigned_on_load} envs moved to another column and "

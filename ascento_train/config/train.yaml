@@ -25,6 +25,7 @@ task:
   goal_beyond_top_edge_m: [0.3, 0.8]
   max_tilt_rad: 1.05
   min_base_height_m: 0.15
+  low_base_support_reach_m: 0.25
 rewards:
   position: 10.0
   position_precise: 0.0

@@ -179,3 +179,15 @@ def test_process_lists_start_motor_side_first_stop_policy_first_one_environment(
     assert "--sim-time" in children[1].argv and "--auto-start" not in children[1].argv
     assert f"safety.stand_up_time_s={demo.policy_stand_up_time_s}" in children[1].argv
     assert children[2].result_source and children[2].argv[-2:] == ["--set", "demo.hold_s=1"]
+
+
+def test_a_base_crossing_the_step_edge_at_ride_height_is_not_a_fall():
+    # Just past the riser (x = 0), upright, 0.1 m above the step's top with the wheels still
+    # below: the point under the base says "low"; the ground it stands over is the floor.
+    step_top = make_terrain("step", seed=0, **demo_config().terrain_params()).info["top_height_m"]
+    crossing = monitor()
+    crossing.observe(sample(0.0, 0.05, z=step_top + 0.1))
+    assert crossing.fell_at_s is None
+    point = monitor(fall_support_reach_m=0.0)
+    point.observe(sample(0.0, 0.05, z=step_top + 0.1))
+    assert point.fell_at_s == 0.0

@@ -60,3 +60,22 @@ def test_loading_levels_saved_with_other_columns_restarts_the_moved_envs():
     plain = make()
     plain.load_state_dict(saved.state_dict())
     assert plain.reassigned_on_load == 0 and plain.levels.tolist() == [4, 5, 6, 7, 8, 9]
+
+
+def test_loading_into_more_envs_draws_each_level_from_its_own_column():
+    saved = make(num_envs=6)
+    saved.levels[:] = [4, 9, 2, 5, 10, 3]  # columns 0, 1, 2, 0, 1, 2
+    wide = make(num_envs=60)
+    wide.load_state_dict(saved.state_dict())
+    assert wide.resized_on_load == (6, 60)
+    pools = {0: {4, 5}, 1: {9, 10}, 2: {2, 3}}
+    for c, pool in pools.items():
+        drawn = set(wide.levels[wide.columns == c].tolist())
+        assert drawn == pool  # 20 draws from 2 values: both appear (seeded)
+    narrow = make(num_envs=3)
+    narrow.load_state_dict(saved.state_dict())
+    assert narrow.resized_on_load == (6, 3)
+    assert [narrow.levels[c] in pools[c] for c in range(3)] == [True] * 3
+    same = make(num_envs=6)
+    same.load_state_dict(saved.state_dict())
+    assert same.resized_on_load is None

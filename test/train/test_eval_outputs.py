@@ -2,7 +2,9 @@
 import json
 
 import numpy as np
+import pytest
 
+from ascento_train.env import TERMINATION_CAUSES
 from ascento_train.curve import write_learning_curve
 from ascento_train.evaluate import markdown_table, run_protocol, step_outcomes, write_outputs
 from ascento_train.export import export_random_actor
@@ -17,11 +19,16 @@ def test_protocol_cells_and_outputs(tmp_path):
     for c in cells:
         assert c["trials"] == 6 and 0.0 <= c["success_rate"] <= 1.0
         assert 0.0 <= c["reached_riser_rate"] <= 1.0 and c["max_base_rise_m_p50"] >= 0.0
+        # Every fall has one cause; the shares add up to the fall rate.
+        assert set(c["fall_causes"]) <= set(TERMINATION_CAUSES)
+        assert sum(c["fall_causes"].values()) == pytest.approx(c["fall_rate"])
+    assert result["low_base_support_reach_m"] == 0.25
     write_outputs(tmp_path, result, "random")
     assert json.loads((tmp_path / "eval.json").read_text())["cells"] == cells
     table = (tmp_path / "eval.md").read_text()
     assert "| bool on |" in table and "| bool off |" in table and "14 cm" in table
     assert "| 14 cm | on |" in table and "tried, not up (one wheel up at most)" in table
+    assert "Falls by cause" in table and "| base contact | thigh contact | tilt |" in table
     assert (tmp_path / "eval.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
