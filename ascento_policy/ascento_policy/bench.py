@@ -59,15 +59,94 @@ def make_actor(folder: Path, hidden=DEFAULT_HIDDEN, seed: int = 0, kind: str = "
     return path
 
 
-def cpu_steal_s() -> float | None:
+def cpu_steal_s(stat_path: str = "/proc/stat") -> float | None:
     """Time the hypervisor ran something else while this machine's CPUs wanted to run (all
     CPUs, /proc/stat), s; None where the kernel does not report it."""
     try:
-        with open("/proc/stat") as stat:
+        with open(stat_path) as stat:
             fields = stat.readline().split()
         return int(fields[8]) / os.sysconf("SC_CLK_TCK")
     except (OSError, IndexError, ValueError):
         return None
+
+
+class StealSampler:
+    """Samples the machine's cumulative CPU steal every ``period_s`` in a thread of ordinary
+    priority (the loop's SCHED_FIFO is not inherited), so that each late wake-up of the loop
+    can be matched with the steal around it (:func:`attribute_late_wakeups`). The kernel counts
+    steal in clock ticks (10 ms), so a sample says "this much steal happened since the last".
+    """
+
+    def __init__(self, period_s: float = 0.02, read=cpu_steal_s):
+        import threading
+
+        self.period_s = period_s
+        self._read = read
+        self.times_ns: list[int] = []
+        self.steal_s: list[float] = []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="steal-sampler", daemon=True)
+
+    def start(self) -> "StealSampler":
+        if self._read() is not None:  # no /proc/stat steal field: nothing to sample
+            self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        except (PermissionError, OSError):
+            pass  # already an ordinary thread
+        while not self._stop.wait(self.period_s):
+            value = self._read()
+            if value is not None:
+                self.times_ns.append(time.monotonic_ns())
+                self.steal_s.append(value)
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(1.0)
+
+
+def attribute_late_wakeups(late_wakeups, since_ns: int, steal_times_ns,
+                           steal_s, margin_ns: int = 50_000_000, keep: int = 20) -> dict:
+    """Which of the loop's late wake-ups (``(woke_ns, late_ns, missed)``, after ``since_ns``)
+    came with CPU steal: the steal counted in the samples from ``margin_ns`` before the stall
+    began (woke - late) to ``margin_ns`` after the wake-up. Pure; times on CLOCK_MONOTONIC.
+
+    Returns counts (wake-ups, missed ticks, each split by whether steal was seen), the worst
+    ``keep`` wake-ups as ``{t_s, late_ms, missed, steal_ms}`` (``t_s`` from ``since_ns``), and
+    ``steal_sampled`` (False: no samples, so nothing is attributed).
+    """
+    import numpy as np
+
+    times = np.asarray(steal_times_ns, dtype=np.int64)
+    steal = np.asarray(steal_s, dtype=np.float64)
+    events = [e for e in late_wakeups if e[0] >= since_ns]
+    rows = []
+    for woke_ns, late_ns, missed in events:
+        steal_ms = None
+        if times.size >= 2:
+            lo = np.searchsorted(times, woke_ns - late_ns - margin_ns, side="left")
+            hi = np.searchsorted(times, woke_ns + margin_ns, side="right")
+            lo = max(lo - 1, 0)  # the sample before the window is the window's baseline
+            hi = min(max(hi, lo + 1), times.size - 1)
+            steal_ms = round(float(steal[hi] - steal[lo]) * 1e3, 1)
+        rows.append({"t_s": round((woke_ns - since_ns) / 1e9, 3),
+                     "late_ms": round(late_ns / 1e6, 2), "missed": int(missed),
+                     "steal_ms": steal_ms})
+    with_steal = [r for r in rows if r["steal_ms"]]
+    without = [r for r in rows if not r["steal_ms"]]
+    worst = sorted(rows, key=lambda r: -r["late_ms"])[:keep]
+    return {
+        "late_wakeups": len(rows),
+        "late_wakeups_with_steal": len(with_steal),
+        "missed_ticks_with_steal": sum(r["missed"] for r in with_steal),
+        "missed_ticks_without_steal": sum(r["missed"] for r in without),
+        "steal_sampled": bool(times.size >= 2),
+        "worst_late_wakeups": sorted(worst, key=lambda r: r["t_s"]),
+    }
 
 
 def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
@@ -144,7 +223,8 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                 usage = resource.getrusage(resource.RUSAGE_SELF)
                 base.update(ticks=schedule.ticks, missed=schedule.missed_ticks,
                             overruns=schedule.overruns, majflt=usage.ru_majflt,
-                            minflt=usage.ru_minflt, steal_s=cpu_steal_s())
+                            minflt=usage.ru_minflt, steal_s=cpu_steal_s(),
+                            since_ns=time.monotonic_ns())
                 node.stats.reset()
                 log(f"measuring {seconds:g} s ...")
                 phase.update(name="measuring", until=now + seconds)
@@ -152,8 +232,15 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                 return True
             return False
 
-        node.run_realtime(executor, should_stop)
+        sampler = StealSampler().start()
+        try:
+            node.run_realtime(executor, should_stop)
+        finally:
+            sampler.stop()
         schedule = node.schedule
+        stalls = attribute_late_wakeups(schedule.late_wakeups, base["since_ns"],
+                                        sampler.times_ns, sampler.steal_s)
+        stalls["late_wakeup_threshold_ms"] = schedule.late_threshold_ns / 1e6
         summary = node.summary()
         usage = resource.getrusage(resource.RUSAGE_SELF)
         # A page fault in the loop's process (a major one reads from disk) stalls the tick that
@@ -189,6 +276,9 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                                           node.stats.compute_s.chunk_percentiles(99, 3000)],
             "period_error_ms_p99_per_minute": [round(v * 1e3, 3) for v in
                                                node.stats.period_error_s.chunk_percentiles(99, 3000)],
+            # Each wake-up >= 2 ms late, with the CPU steal around it: a missed tick that came
+            # with steal is the VM's vCPU not running, one without is worth a closer look.
+            "stalls": stalls,
             "restarts_after_faults": len(restarts),
             "faults": {k: v for k, v in summary.items() if k.startswith("fault_") and v},
         }

@@ -14,6 +14,7 @@ import gc
 import os
 import threading
 import time
+from collections import deque
 
 import numpy as np
 
@@ -72,7 +73,13 @@ class RollingStats:
 
 
 class DeadlineSchedule:
-    def __init__(self, period_ns: int, first_deadline_ns: int):
+    """``late_wakeups`` keeps the latest ``LATE_WAKEUPS_KEPT`` wake-ups at least
+    ``late_threshold_ns`` after their deadline as ``(woke_ns, late_ns, missed)``: where a
+    benchmark or a log can look for what stalled the loop (CPU steal, page faults, ...)."""
+
+    LATE_WAKEUPS_KEPT = 1024
+
+    def __init__(self, period_ns: int, first_deadline_ns: int, late_threshold_ns: int | None = None):
         if period_ns <= 0:
             raise ValueError(f"period_ns must be > 0, got {period_ns}")
         self.period_ns = int(period_ns)
@@ -80,6 +87,10 @@ class DeadlineSchedule:
         self.ticks = 0
         self.missed_ticks = 0
         self.overruns = 0
+        # A tenth of the period by default: 2 ms at 50 Hz, ten times the period error target.
+        self.late_threshold_ns = (self.period_ns // 10 if late_threshold_ns is None
+                                  else int(late_threshold_ns))
+        self.late_wakeups: deque[tuple[int, int, int]] = deque(maxlen=self.LATE_WAKEUPS_KEPT)
 
     @staticmethod
     def aligned(now_ns: int, period_ns: int) -> int:
@@ -95,6 +106,8 @@ class DeadlineSchedule:
         late = int(now_ns) - self.next_deadline_ns
         missed = late // self.period_ns if late >= self.period_ns else 0
         self.missed_ticks += missed
+        if late >= self.late_threshold_ns:
+            self.late_wakeups.append((int(now_ns), late, missed))
         deadline = self.next_deadline_ns + missed * self.period_ns
         self.next_deadline_ns = deadline + self.period_ns
         self.ticks += 1

@@ -111,3 +111,16 @@ def test_prepare_runs_before_each_deadline_of_the_inline_loop():
     # Each rehearsal starts at the earliest 1 ms before the deadline of the tick after it.
     for (_, prepared_ns), (_, deadline_ns) in zip(events[::2], events[1::2]):
         assert deadline_ns - MS <= prepared_ns
+
+
+def test_late_wakeups_at_or_above_a_tenth_of_the_period_are_kept():
+    s = DeadlineSchedule(20 * MS, 0)
+    s.wake(1 * MS)                # 1 ms late: not kept
+    s.wake(20 * MS + 2 * MS)      # 2 ms: kept
+    s.wake(40 * MS + 45 * MS)     # 45 ms late: two deadlines skipped
+    assert list(s.late_wakeups) == [(22 * MS, 2 * MS, 0), (85 * MS, 45 * MS, 2)]
+    bounded = DeadlineSchedule(20 * MS, 0, late_threshold_ns=0)
+    for k in range(DeadlineSchedule.LATE_WAKEUPS_KEPT + 5):
+        bounded.wake(k * 20 * MS)
+    assert len(bounded.late_wakeups) == DeadlineSchedule.LATE_WAKEUPS_KEPT
+    assert bounded.late_wakeups[-1][0] == (DeadlineSchedule.LATE_WAKEUPS_KEPT + 4) * 20 * MS
