@@ -22,6 +22,7 @@ from pathlib import Path
 
 DEFAULT_HIDDEN = (256, 128, 64)  # ascento_train/config/train.yaml actor_hidden_dims
 WARMUP_S = 3.0
+FAULT_LOOKBACK_NS = 100_000_000  # a stale-sensor fault: the stall began up to ~100 ms before
 
 
 def make_actor(folder: Path, hidden=DEFAULT_HIDDEN, seed: int = 0, kind: str = "onnx") -> Path:
@@ -70,25 +71,64 @@ def cpu_steal_s(stat_path: str = "/proc/stat") -> float | None:
         return None
 
 
-class StealSampler:
-    """Samples the machine's cumulative CPU steal every ``period_s`` in a thread of ordinary
-    priority (the loop's SCHED_FIFO is not inherited), so that each late wake-up of the loop
-    can be matched with the steal around it (:func:`attribute_late_wakeups`). The kernel counts
-    steal in clock ticks (10 ms), so a sample says "this much steal happened since the last".
+# Kernel threads that reclaim, compact or monitor memory: their work can stall every process
+# (TLB shootdowns, page locks). Found here: a DAMON "pageout" scheme on the development VM.
+MEMORY_THREAD_PREFIXES = ("kdamond", "kswapd", "kcompactd", "khugepaged")
+
+
+def memory_management_threads(proc: str = "/proc") -> dict[str, int]:
+    """``{comm: pid}`` of the kernel's memory-management threads (children of kthreadd)."""
+    found = {}
+    for entry in Path(proc).iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            comm = (entry / "comm").read_text().strip()
+        except OSError:
+            continue
+        if comm.startswith(MEMORY_THREAD_PREFIXES):
+            found[comm] = int(entry.name)
+    return found
+
+
+def thread_cpu_s(pid: int, proc: str = "/proc") -> float | None:
+    """utime + stime of a process or thread, s (None once it is gone)."""
+    try:
+        fields = Path(proc, str(pid), "stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+class MachineSampler:
+    """Samples cumulative machine counters every ``period_s`` in a thread of ordinary priority
+    (the loop's SCHED_FIFO is not inherited): ``cpu_steal`` (the hypervisor ran something else
+    while this VM wanted to run) and the CPU time of each memory-management kernel thread, so
+    that each late wake-up of the loop can be matched with what the machine did around it
+    (:func:`attribute_late_wakeups`). The kernel counts both in clock ticks (10 ms).
     """
 
-    def __init__(self, period_s: float = 0.02, read=cpu_steal_s):
+    def __init__(self, period_s: float = 0.02, read=None):
         import threading
 
         self.period_s = period_s
+        if read is None:
+            threads = memory_management_threads()
+
+            def read():
+                values = {"cpu_steal": cpu_steal_s()}
+                values.update({name: thread_cpu_s(pid) for name, pid in threads.items()})
+                return {k: v for k, v in values.items() if v is not None}
         self._read = read
         self.times_ns: list[int] = []
-        self.steal_s: list[float] = []
+        self.values: dict[str, list[float]] = {}
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="steal-sampler", daemon=True)
+        self._thread = threading.Thread(target=self._run, name="machine-sampler", daemon=True)
 
-    def start(self) -> "StealSampler":
-        if self._read() is not None:  # no /proc/stat steal field: nothing to sample
+    def start(self) -> "MachineSampler":
+        first = self._read()
+        self.values = {name: [] for name in first}
+        if first:
             self._thread.start()
         return self
 
@@ -98,10 +138,12 @@ class StealSampler:
         except (PermissionError, OSError):
             pass  # already an ordinary thread
         while not self._stop.wait(self.period_s):
-            value = self._read()
-            if value is not None:
-                self.times_ns.append(time.monotonic_ns())
-                self.steal_s.append(value)
+            sample = self._read()
+            if set(sample) != set(self.values):
+                continue  # a thread went away mid-run: keep the series aligned
+            self.times_ns.append(time.monotonic_ns())
+            for name, value in sample.items():
+                self.values[name].append(value)
 
     def stop(self) -> None:
         self._stop.set()
@@ -109,42 +151,54 @@ class StealSampler:
             self._thread.join(1.0)
 
 
-def attribute_late_wakeups(late_wakeups, since_ns: int, steal_times_ns,
-                           steal_s, margin_ns: int = 50_000_000, keep: int = 20) -> dict:
-    """Which of the loop's late wake-ups (``(woke_ns, late_ns, missed)``, after ``since_ns``)
-    came with CPU steal: the steal counted in the samples from ``margin_ns`` before the stall
-    began (woke - late) to ``margin_ns`` after the wake-up. Pure; times on CLOCK_MONOTONIC.
-
-    Returns counts (wake-ups, missed ticks, each split by whether steal was seen), the worst
-    ``keep`` wake-ups as ``{t_s, late_ms, missed, steal_ms}`` (``t_s`` from ``since_ns``), and
-    ``steal_sampled`` (False: no samples, so nothing is attributed).
-    """
+def delta_ms_between(times_ns, values_s, start_ns: int, end_ns: int) -> float | None:
+    """How much a cumulative counter grew from the last sample before ``start_ns`` to the first
+    one after ``end_ns`` (ms), or None without two samples."""
     import numpy as np
 
-    times = np.asarray(steal_times_ns, dtype=np.int64)
-    steal = np.asarray(steal_s, dtype=np.float64)
+    times = np.asarray(times_ns, dtype=np.int64)
+    if times.size < 2:
+        return None
+    lo = max(int(np.searchsorted(times, start_ns, side="left")) - 1, 0)
+    hi = min(max(int(np.searchsorted(times, end_ns, side="right")), lo + 1), times.size - 1)
+    return round(float(values_s[hi] - values_s[lo]) * 1e3, 1)
+
+
+def attribute_late_wakeups(late_wakeups, since_ns: int, times_ns, counters: dict,
+                           margin_ns: int = 50_000_000, keep: int = 20) -> dict:
+    """Which of the loop's late wake-ups (``(woke_ns, late_ns, missed)``, after ``since_ns``)
+    came with CPU steal or with memory-management kernel work: each counter's growth in the
+    samples from ``margin_ns`` before the stall began (woke - late) to ``margin_ns`` after the
+    wake-up. Pure; times on CLOCK_MONOTONIC; ``counters`` as :class:`MachineSampler` keeps them.
+
+    Returns counts (wake-ups, missed ticks: with steal, with kernel memory work and no steal,
+    with neither), the worst ``keep`` wake-ups in time order as ``{t_s, late_ms, missed,
+    steal_ms, kernel_ms}`` (``t_s`` from ``since_ns``; ``kernel_ms`` only the threads that ran)
+    and ``sampled`` (False: no samples, nothing is attributed).
+    """
     events = [e for e in late_wakeups if e[0] >= since_ns]
+    kernel = [name for name in counters if name != "cpu_steal"]
     rows = []
     for woke_ns, late_ns, missed in events:
-        steal_ms = None
-        if times.size >= 2:
-            lo = np.searchsorted(times, woke_ns - late_ns - margin_ns, side="left")
-            hi = np.searchsorted(times, woke_ns + margin_ns, side="right")
-            lo = max(lo - 1, 0)  # the sample before the window is the window's baseline
-            hi = min(max(hi, lo + 1), times.size - 1)
-            steal_ms = round(float(steal[hi] - steal[lo]) * 1e3, 1)
+        window = (woke_ns - late_ns - margin_ns, woke_ns + margin_ns)
+        steal = (delta_ms_between(times_ns, counters["cpu_steal"], *window)
+                 if "cpu_steal" in counters else None)
+        ran = {name: delta_ms_between(times_ns, counters[name], *window) for name in kernel}
         rows.append({"t_s": round((woke_ns - since_ns) / 1e9, 3),
                      "late_ms": round(late_ns / 1e6, 2), "missed": int(missed),
-                     "steal_ms": steal_ms})
-    with_steal = [r for r in rows if r["steal_ms"]]
-    without = [r for r in rows if not r["steal_ms"]]
+                     "steal_ms": steal, "kernel_ms": {k: v for k, v in ran.items() if v}})
+    stolen = [r for r in rows if r["steal_ms"]]
+    reclaim = [r for r in rows if not r["steal_ms"] and r["kernel_ms"]]
+    neither = [r for r in rows if not r["steal_ms"] and not r["kernel_ms"]]
     worst = sorted(rows, key=lambda r: -r["late_ms"])[:keep]
     return {
         "late_wakeups": len(rows),
-        "late_wakeups_with_steal": len(with_steal),
-        "missed_ticks_with_steal": sum(r["missed"] for r in with_steal),
-        "missed_ticks_without_steal": sum(r["missed"] for r in without),
-        "steal_sampled": bool(times.size >= 2),
+        "late_wakeups_with_steal": len(stolen),
+        "late_wakeups_with_kernel_memory_work": len(reclaim),
+        "missed_ticks_with_steal": sum(r["missed"] for r in stolen),
+        "missed_ticks_with_kernel_memory_work": sum(r["missed"] for r in reclaim),
+        "missed_ticks_unexplained": sum(r["missed"] for r in neither),
+        "sampled": len(times_ns) >= 2,
         "worst_late_wakeups": sorted(worst, key=lambda r: r["t_s"]),
     }
 
@@ -204,6 +258,17 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                 restarts.append(message)
 
         teleop.create_timer(1.0, restart)
+        from std_msgs.msg import String
+
+        from ascento_policy.node import LATCHED_QOS
+
+        fault_times = []  # (monotonic ns, "DAMPING: reason") of every fault in the run
+
+        def on_state(msg):
+            if msg.data.startswith("DAMPING:") and msg.data != "DAMPING: startup":
+                fault_times.append((time.monotonic_ns(), msg.data))
+
+        teleop.create_subscription(String, "policy/state", on_state, LATCHED_QOS)
         executor = EventsExecutor()
         executor.add_node(node)
         executor.add_node(teleop)
@@ -232,15 +297,28 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                 return True
             return False
 
-        sampler = StealSampler().start()
+        sampler = MachineSampler().start()
         try:
             node.run_realtime(executor, should_stop)
         finally:
             sampler.stop()
         schedule = node.schedule
         stalls = attribute_late_wakeups(schedule.late_wakeups, base["since_ns"],
-                                        sampler.times_ns, sampler.steal_s)
+                                        sampler.times_ns, sampler.values)
         stalls["late_wakeup_threshold_ms"] = schedule.late_threshold_ns / 1e6
+        stalls["counters_sampled"] = sorted(sampler.values)
+        # A fault (a stale sensor: the sim process stalled) and the machine's work before it.
+        stalls["faults"] = []
+        for t_ns, reason in fault_times:
+            if t_ns < base["since_ns"]:
+                continue
+            window = (t_ns - FAULT_LOOKBACK_NS, t_ns + 50_000_000)
+            grew = {name: delta_ms_between(sampler.times_ns, values, *window)
+                    for name, values in sampler.values.items()}
+            stalls["faults"].append({
+                "t_s": round((t_ns - base["since_ns"]) / 1e9, 3), "reason": reason,
+                "steal_ms": grew.pop("cpu_steal", None),
+                "kernel_ms": {k: v for k, v in grew.items() if v}})
         summary = node.summary()
         usage = resource.getrusage(resource.RUSAGE_SELF)
         # A page fault in the loop's process (a major one reads from disk) stalls the tick that
