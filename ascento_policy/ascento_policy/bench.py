@@ -20,6 +20,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from ascento_policy.stall_probe import parse_probe_output
+
 DEFAULT_HIDDEN = (256, 128, 64)  # ascento_train/config/train.yaml actor_hidden_dims
 WARMUP_S = 3.0
 FAULT_LOOKBACK_NS = 100_000_000  # a stale-sensor fault: the stall began up to ~100 ms before
@@ -164,17 +166,31 @@ def delta_ms_between(times_ns, values_s, start_ns: int, end_ns: int) -> float | 
     return round(float(values_s[hi] - values_s[lo]) * 1e3, 1)
 
 
-def attribute_late_wakeups(late_wakeups, since_ns: int, times_ns, counters: dict,
-                           margin_ns: int = 50_000_000, keep: int = 20) -> dict:
-    """Which of the loop's late wake-ups (``(woke_ns, late_ns, missed)``, after ``since_ns``)
-    came with CPU steal or with memory-management kernel work: each counter's growth in the
-    samples from ``margin_ns`` before the stall began (woke - late) to ``margin_ns`` after the
-    wake-up. Pure; times on CLOCK_MONOTONIC; ``counters`` as :class:`MachineSampler` keeps them.
+def probe_gap_ms_overlapping(probe_gaps, start_ns: int, end_ns: int,
+                             slack_ns: int = 5_000_000) -> float:
+    """The longest stall probe gap (``(end_ns, gap_ns)``) that overlaps [start, end] within
+    ``slack_ns``, ms; 0 if none."""
+    longest = 0
+    for gap_end_ns, gap_ns in probe_gaps:
+        if gap_end_ns - gap_ns <= end_ns + slack_ns and gap_end_ns >= start_ns - slack_ns:
+            longest = max(longest, gap_ns)
+    return round(longest / 1e6, 1)
 
-    Returns counts (wake-ups, missed ticks: with steal, with kernel memory work and no steal,
-    with neither), the worst ``keep`` wake-ups in time order as ``{t_s, late_ms, missed,
-    steal_ms, kernel_ms}`` (``t_s`` from ``since_ns``; ``kernel_ms`` only the threads that ran)
-    and ``sampled`` (False: no samples, nothing is attributed).
+
+def attribute_late_wakeups(late_wakeups, since_ns: int, times_ns, counters: dict,
+                           probe_gaps=(), margin_ns: int = 50_000_000, keep: int = 20) -> dict:
+    """What each of the loop's late wake-ups (``(woke_ns, late_ns, missed)``, after
+    ``since_ns``) came with, checked in this order: CPU steal; a stall of the whole machine (the
+    stall probe, :mod:`ascento_policy.stall_probe`, a separate process, was stalled at the same
+    time: ``probe_gaps`` as ``(end_ns, gap_ns)``); memory-management kernel work. Steal and
+    kernel work are each counter's growth in the samples from ``margin_ns`` before the stall
+    began (woke - late) to ``margin_ns`` after the wake-up. Pure; times on CLOCK_MONOTONIC;
+    ``counters`` as :class:`MachineSampler` keeps them.
+
+    Returns counts (wake-ups and missed ticks per cause, and those with none), the worst
+    ``keep`` wake-ups in time order as ``{t_s, late_ms, missed, steal_ms, probe_gap_ms,
+    kernel_ms}`` (``t_s`` from ``since_ns``; ``kernel_ms`` only the threads that ran) and
+    ``sampled`` (False: no counter samples, steal and kernel work are not attributed).
     """
     events = [e for e in late_wakeups if e[0] >= since_ns]
     kernel = [name for name in counters if name != "cpu_steal"]
@@ -186,21 +202,26 @@ def attribute_late_wakeups(late_wakeups, since_ns: int, times_ns, counters: dict
         ran = {name: delta_ms_between(times_ns, counters[name], *window) for name in kernel}
         rows.append({"t_s": round((woke_ns - since_ns) / 1e9, 3),
                      "late_ms": round(late_ns / 1e6, 2), "missed": int(missed),
-                     "steal_ms": steal, "kernel_ms": {k: v for k, v in ran.items() if v}})
-    stolen = [r for r in rows if r["steal_ms"]]
-    reclaim = [r for r in rows if not r["steal_ms"] and r["kernel_ms"]]
-    neither = [r for r in rows if not r["steal_ms"] and not r["kernel_ms"]]
+                     "steal_ms": steal,
+                     "probe_gap_ms": probe_gap_ms_overlapping(probe_gaps, woke_ns - late_ns,
+                                                              woke_ns),
+                     "kernel_ms": {k: v for k, v in ran.items() if v}})
+
+    def cause(row) -> str:
+        if row["steal_ms"]:
+            return "steal"
+        if row["probe_gap_ms"]:
+            return "machine_stall"
+        return "kernel_memory_work" if row["kernel_ms"] else "unexplained"
+
+    out = {"late_wakeups": len(rows)}
+    for name in ("steal", "machine_stall", "kernel_memory_work", "unexplained"):
+        mine = [r for r in rows if cause(r) == name]
+        out[f"late_wakeups_{name}"] = len(mine)
+        out[f"missed_ticks_{name}"] = sum(r["missed"] for r in mine)
     worst = sorted(rows, key=lambda r: -r["late_ms"])[:keep]
-    return {
-        "late_wakeups": len(rows),
-        "late_wakeups_with_steal": len(stolen),
-        "late_wakeups_with_kernel_memory_work": len(reclaim),
-        "missed_ticks_with_steal": sum(r["missed"] for r in stolen),
-        "missed_ticks_with_kernel_memory_work": sum(r["missed"] for r in reclaim),
-        "missed_ticks_unexplained": sum(r["missed"] for r in neither),
-        "sampled": len(times_ns) >= 2,
-        "worst_late_wakeups": sorted(worst, key=lambda r: r["t_s"]),
-    }
+    out.update(sampled=len(times_ns) >= 2, worst_late_wakeups=sorted(worst, key=lambda r: r["t_s"]))
+    return out
 
 
 def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
@@ -227,6 +248,14 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
     sim = subprocess.Popen(
         [sys.executable, "-m", "ascento_sim_bridge.node", "--set", "clock_mode=realtime",
          "--duration", f"{sim_seconds:.1f}"], env=env, stderr=subprocess.PIPE, text=True)
+    # The machine stall probe: a plain sleeper at the loop's priority, in a process of its own.
+    # Its output goes to a file: a pipe nobody reads during the run would fill and stall it.
+    probe_log = Path(tmp.name) / "stall_probe.jsonl"
+    with open(probe_log, "w") as probe_out:
+        probe = subprocess.Popen(
+            [sys.executable, "-m", "ascento_policy.stall_probe", "--seconds",
+             f"{sim_seconds:.1f}", "--priority", str(priority)], stdout=probe_out,
+            stderr=subprocess.STDOUT, text=True)
     if priority > 0:
         from ascento_policy.loop_timing import tune_realtime_thread
 
@@ -303,8 +332,18 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
         finally:
             sampler.stop()
         schedule = node.schedule
+        probe.terminate()
+        probe.wait(timeout=10)
+        probe_gaps, probe_info = parse_probe_output(probe_log.read_text())
+        gaps = [(end_ns, gap_ns) for end_ns, gap_ns, _ in probe_gaps]
         stalls = attribute_late_wakeups(schedule.late_wakeups, base["since_ns"],
-                                        sampler.times_ns, sampler.values)
+                                        sampler.times_ns, sampler.values, gaps)
+        measured_gaps = [g for g in probe_gaps if g[0] >= base["since_ns"]]
+        stalls["probe"] = {"gaps_over_5_ms": len(measured_gaps),
+                           "longest_gap_ms": round(max((g[1] for g in measured_gaps), default=0)
+                                                   / 1e6, 1),
+                           "gaps_over_20_ms_utc": [g[2] for g in measured_gaps if g[1] > 20e6],
+                           "notes": probe_info["notes"]}
         stalls["late_wakeup_threshold_ms"] = schedule.late_threshold_ns / 1e6
         stalls["counters_sampled"] = sorted(sampler.values)
         # A fault (a stale sensor: the sim process stalled) and the machine's work before it.
@@ -318,6 +357,7 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
             stalls["faults"].append({
                 "t_s": round((t_ns - base["since_ns"]) / 1e9, 3), "reason": reason,
                 "steal_ms": grew.pop("cpu_steal", None),
+                "probe_gap_ms": probe_gap_ms_overlapping(gaps, *window),
                 "kernel_ms": {k: v for k, v in grew.items() if v}})
         summary = node.summary()
         usage = resource.getrusage(resource.RUSAGE_SELF)
@@ -363,6 +403,9 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
         executor.shutdown()
         teleop.destroy_node()
     finally:
+        if probe.poll() is None:
+            probe.kill()
+            probe.communicate()
         if node is not None:
             node.stop_realtime_loop()
             node.destroy_node()

@@ -27,8 +27,10 @@ def test_bench_policy_prints_the_figures_of_a_short_run():
     assert figures["page_faults_major"] >= 0 and figures["page_faults_minor"] >= 0
     stalls = figures["stalls"]
     assert stalls["late_wakeup_threshold_ms"] == 2.0
-    assert stalls["missed_ticks_with_steal"] + stalls["missed_ticks_with_kernel_memory_work"] \
-        + stalls["missed_ticks_unexplained"] <= figures["missed_ticks"]
+    assert sum(stalls[f"missed_ticks_{c}"] for c in ("steal", "machine_stall",
+                                                    "kernel_memory_work", "unexplained")) \
+        <= figures["missed_ticks"]
+    assert stalls["probe"]["gaps_over_5_ms"] >= 0 and stalls["probe"]["notes"] == []
     assert "cpu_steal" in stalls["counters_sampled"] or not stalls["sampled"]
     assert isinstance(stalls["faults"], list)
     assert stalls["late_wakeups"] >= len(stalls["worst_late_wakeups"])

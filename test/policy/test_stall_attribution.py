@@ -5,38 +5,53 @@ import threading
 import time
 
 from ascento_policy.bench import (MachineSampler, attribute_late_wakeups, cpu_steal_s,
-                                  delta_ms_between, memory_management_threads, thread_cpu_s)
+                                  delta_ms_between, memory_management_threads,
+                                  probe_gap_ms_overlapping, thread_cpu_s)
+from ascento_policy.stall_probe import parse_probe_output, run_probe
 
 MS = 1_000_000
 
 
-def test_missed_ticks_split_by_steal_kernel_memory_work_and_neither():
+def test_missed_ticks_split_by_steal_machine_stall_kernel_memory_work_and_none():
     since = 1000 * MS
-    times = [since + 20 * MS * k for k in range(100)]  # samples every 20 ms
+    times = [since + 20 * MS * k for k in range(200)]  # samples every 20 ms
     # 30 ms of steal counted between 520 and 540 ms; kdamond ran 40 ms between 1000 and 1020.
     counters = {"cpu_steal": [5.0 + (0.03 if t >= since + 540 * MS else 0.0) for t in times],
                 "kdamond.0": [1.0 + (0.04 if t >= since + 1020 * MS else 0.0) for t in times]}
+    probe_gaps = [(since + 2210 * MS, 45 * MS)]  # the probe process slept 2165-2210 ms
     late = [(since - 100 * MS, 40 * MS, 1),      # before the window: ignored
             (since + 545 * MS, 35 * MS, 1),      # stall 510-545 ms: the steal is in it
             (since + 1030 * MS, 25 * MS, 1),     # stall 1005-1030 ms: kdamond ran
             (since + 1500 * MS, 25 * MS, 2),     # nothing near
-            (since + 1800 * MS, 3 * MS, 0)]      # late, nothing missed
-    out = attribute_late_wakeups(late, since, times, counters)
-    assert out["late_wakeups"] == 4 and out["late_wakeups_with_steal"] == 1
-    assert out["late_wakeups_with_kernel_memory_work"] == 1
-    assert (out["missed_ticks_with_steal"], out["missed_ticks_with_kernel_memory_work"],
-            out["missed_ticks_unexplained"]) == (1, 1, 2)
+            (since + 1800 * MS, 3 * MS, 0),      # late, nothing missed
+            (since + 2200 * MS, 41 * MS, 2)]     # inside the probe's gap: the machine
+    out = attribute_late_wakeups(late, since, times, counters, probe_gaps)
+    assert out["late_wakeups"] == 5
+    assert [out[f"missed_ticks_{c}"] for c in ("steal", "machine_stall", "kernel_memory_work",
+                                               "unexplained")] == [1, 2, 1, 2]
+    assert [out[f"late_wakeups_{c}"] for c in ("steal", "machine_stall", "kernel_memory_work",
+                                               "unexplained")] == [1, 1, 1, 2]
     rows = {r["t_s"]: r for r in out["worst_late_wakeups"]}
     assert rows[0.545]["steal_ms"] == 30.0 and rows[0.545]["kernel_ms"] == {}
     assert rows[1.03]["steal_ms"] == 0.0 and rows[1.03]["kernel_ms"] == {"kdamond.0": 40.0}
-    assert rows[1.5]["kernel_ms"] == {} and rows[1.8]["late_ms"] == 3.0
+    assert rows[1.5]["kernel_ms"] == {} and rows[1.5]["probe_gap_ms"] == 0
+    assert rows[2.2]["probe_gap_ms"] == 45.0 and rows[1.8]["late_ms"] == 3.0
     assert out["sampled"] is True
+
+
+def test_probe_gaps_overlap_within_a_slack():
+    gaps = [(100 * MS, 30 * MS), (500 * MS, 10 * MS)]   # 70-100 ms and 490-500 ms
+    assert probe_gap_ms_overlapping(gaps, 90 * MS, 95 * MS) == 30.0
+    assert probe_gap_ms_overlapping(gaps, 103 * MS, 110 * MS) == 30.0   # within 5 ms
+    assert probe_gap_ms_overlapping(gaps, 110 * MS, 120 * MS) == 0
+    assert probe_gap_ms_overlapping(gaps, 0, 1000 * MS) == 30.0        # the longest
 
 
 def test_without_samples_nothing_is_attributed_and_the_worst_are_kept_in_time_order():
     late = [(k * 10 * MS, (k % 7 + 2) * MS, 0) for k in range(50)]
     out = attribute_late_wakeups(late, 0, [], {"cpu_steal": []}, keep=5)
-    assert out["sampled"] is False and out["late_wakeups_with_steal"] == 0
+    assert out["sampled"] is False and out["late_wakeups_steal"] == 0
+    assert out["late_wakeups_unexplained"] == 50
     worst = out["worst_late_wakeups"]
     assert len(worst) == 5 and all(r["late_ms"] == 8.0 for r in worst)
     assert [r["t_s"] for r in worst] == sorted(r["t_s"] for r in worst)
@@ -88,3 +103,18 @@ def test_the_sampler_records_aligned_series_and_stops():
     assert sampler.values["kdamond.0"] == [2 * v for v in sampler.values["cpu_steal"]]
     time.sleep(0.03)
     assert len(sampler.times_ns) == n  # stopped
+
+
+def test_the_probe_reports_gaps_above_its_threshold_and_parses_back(tmp_path):
+    import io
+    out = io.StringIO()
+    # A threshold below the sleep itself: every wake-up is a "gap".
+    wakeups = run_probe(0.05, threshold_ms=0.5, sleep_s=0.002, out=out)
+    gaps, info = parse_probe_output(out.getvalue() + "Traceback: something\n")
+    assert info["done"] and info["wakeups"] == wakeups >= 5
+    assert len(gaps) == wakeups and all(g >= 0.5e6 for _, g, _ in gaps)
+    assert [e for e, _, _ in gaps] == sorted(e for e, _, _ in gaps)
+    assert info["notes"] == ["Traceback: something"]
+    quiet = io.StringIO()
+    run_probe(0.02, threshold_ms=1000.0, out=quiet)
+    assert parse_probe_output(quiet.getvalue())[0] == []
