@@ -92,6 +92,11 @@ def observation_layout() -> list[dict]:
     return [t.as_dict() for t in ACTOR_TERMS]
 
 
+# Short names for the console line's stairs fall causes (env.TERMINATION_CAUSES).
+CAUSE_LABELS = {"base_contact": "base", "thigh_contact": "thigh", "tilt": "tilt",
+                "low_base": "low"}
+
+
 class RunStats:
     """Per-column success rates (last finished full episodes) and episode sums for logging."""
 
@@ -101,6 +106,7 @@ class RunStats:
         self.sums: dict[str, list[float]] = {}
         self.falls = []
         self.lengths = []
+        self.causes: list[list[int]] = [[] for _ in range(num_columns)]  # -1 = no fall
 
     def add(self, episodes: dict) -> None:
         self.lengths.extend(episodes["length_s"].tolist())
@@ -116,6 +122,20 @@ class RunStats:
             del lst[:-self.window * 4]
         self.falls.extend(episodes["fell"].astype(float).tolist())
         del self.falls[:-self.window * 4]
+        for column, cause in zip(episodes["column"], episodes["cause"]):
+            lst = self.causes[int(column)]
+            lst.append(int(cause))
+            del lst[:-self.window]
+
+    def fall_causes(self, columns: list[int]) -> dict[str, float]:
+        """Share of the last episodes on ``columns`` that ended with each cause
+        (``env.TERMINATION_CAUSES``), over all of those episodes."""
+        from ascento_train.env import TERMINATION_CAUSES
+
+        ended = np.array([c for col in columns for c in self.causes[col]], dtype=np.int64)
+        if ended.size == 0:
+            return {}
+        return {name: float((ended == i).mean()) for i, name in enumerate(TERMINATION_CAUSES)}
 
     def success_rates(self) -> list[float]:
         return [float(np.mean(s)) if s else float("nan") for s in self.success]
@@ -203,6 +223,7 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
     stop_at = iterations if iterations is not None else config.run.max_iterations
     stats = RunStats(env.tiles.num_columns)
     columns = config.terrain.columns
+    stairs_columns = [i for i, c in enumerate(columns) if c in config.terrain.stairs_kinds]
     csv_path = run_dir / "progress.csv"
     new_csv = not csv_path.exists()
     csv_file = open(csv_path, "a", newline="")
@@ -275,7 +296,10 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
                    round(learn_s, 3), *success, *levels]
             writer.writerow(row)
             csv_file.flush()
+            stairs_causes = stats.fall_causes(stairs_columns)
             if tb is not None:
+                for name, share in stairs_causes.items():
+                    tb.add_scalar(f"stairs_falls/{name}", share, state["env_steps"])
                 tb.add_scalar("train/mean_reward_per_step", row[3], state["env_steps"])
                 tb.add_scalar("train/episode_position_sum", pos_sum, state["env_steps"])
                 tb.add_scalar("train/fall_fraction", falls, state["env_steps"])
@@ -291,7 +315,10 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
                 print(f"[{bar}] it {state['iteration']}/{stop_at} steps {state['env_steps']:.3g} "
                       f"rew {row[3]:+.3f} pos#1 {pos_sum:.2f} fall {falls:.2f} len {length_s:.1f}s "
                       f"std {std:.2f} #2 {'on' if env.pos_bias_switch.active else 'off'} "
-                      f"{collect_s:.1f}+{learn_s:.1f}s eta {eta / 60:.0f}m | {cols}", flush=True)
+                      f"{collect_s:.1f}+{learn_s:.1f}s eta {eta / 60:.0f}m | {cols}"
+                      + (" | stairs falls " + " ".join(
+                          f"{CAUSE_LABELS[n]} {100 * v:.0f}%" for n, v in stairs_causes.items()
+                          if n in CAUSE_LABELS) if stairs_causes else ""), flush=True)
             if time.monotonic() - last_save > config.run.save_interval_s:
                 save_checkpoint(checkpoint_path, alg, env, state, config)
                 last_save = time.monotonic()

@@ -23,7 +23,7 @@ def test_short_training_run_exports_and_resumes(tmp_path):
     assert len(rows) == 3 and rows[0].startswith("iteration,env_steps,wall_time_s")
     # A killed run resumes from its last checkpoint and continues counting.
     resumed = train(small_config(run={"max_iterations": 3}), tmp_path / "run", resume=checkpoint,
-                    quiet=True)
+                    quiet=False)  # the console line too
     assert resumed["iteration"] == 3 and resumed["env_steps"] == 3 * 8 * 4
     paths = export_checkpoint(checkpoint, tmp_path / "actor")
     module, contract = load_exported(tmp_path / "actor")

@@ -1,0 +1,29 @@
+"""The training log's per-column statistics: success over full episodes, fall causes."""
+import numpy as np
+import pytest
+
+from ascento_train.env import TERMINATION_CAUSES
+from ascento_train.train import RunStats
+
+
+def episodes(columns, causes, full=None):
+    n = len(columns)
+    causes = np.array(causes)
+    return {"length_s": np.full(n, 6.0), "full": np.ones(n, bool) if full is None else np.array(full),
+            "column": np.array(columns), "success": causes < 0, "fell": causes >= 0,
+            "cause": causes, "sums": {"position": np.zeros(n)}}
+
+
+def test_fall_causes_are_shares_of_the_columns_episodes():
+    stats = RunStats(num_columns=3, window=4)
+    base, tilt = TERMINATION_CAUSES.index("base_contact"), TERMINATION_CAUSES.index("tilt")
+    stats.add(episodes([0, 0, 1, 1, 2], [base, -1, tilt, -1, base]))
+    shares = stats.fall_causes([0, 1])
+    assert shares["base_contact"] == pytest.approx(0.25) and shares["tilt"] == pytest.approx(0.25)
+    assert sum(shares.values()) == pytest.approx(0.5)  # two falls in four episodes
+    assert set(shares) == set(TERMINATION_CAUSES)
+    # The window keeps the last 4 episodes per column.
+    stats.add(episodes([0] * 4, [-1] * 4))
+    assert stats.fall_causes([0])["base_contact"] == 0.0
+    assert stats.fall_causes([2])["base_contact"] == 1.0
+    assert RunStats(num_columns=2).fall_causes([0, 1]) == {}
