@@ -1,4 +1,10 @@
-"""Which shipped actor to run: the newest folder under ``models/actors/`` with a metadata.json."""
+"""Which shipped actor to run: the one ``models/actors/DEFAULT`` names, else the newest folder
+under ``models/actors/`` with a metadata.json.
+
+Why a named default: the actor with the best evaluation table is not always the one that does
+best in the demo's one scenario (docs/training.md, ascento_stairs_v6), and a fresh clone's file
+times say only in which order git wrote the files.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -7,6 +13,7 @@ from pathlib import Path
 # Export names first (ascento_train.export), then rsl_rl's own export names.
 MODEL_FILE_PREFERENCE = ("actor.onnx", "actor.pt", "policy.onnx", "policy.pt")
 METADATA = "metadata.json"
+DEFAULT_FILE = "DEFAULT"  # one line: the folder name of the default actor under models/actors/
 
 
 class ActorNotFoundError(LookupError):
@@ -58,3 +65,19 @@ def newest_actor(root: Path | None = None) -> ActorChoice | None:
         return None
     newest = max(candidates, key=lambda p: ((p / METADATA).stat().st_mtime_ns, p.name))
     return actor_in(newest)
+
+
+def default_actor(root: Path | None = None) -> ActorChoice | None:
+    """The actor ``root/DEFAULT`` names (an error if that folder is not an actor), else
+    :func:`newest_actor`."""
+    root = actors_dir() if root is None else Path(root)
+    named = root / DEFAULT_FILE
+    if not named.is_file():
+        return newest_actor(root)
+    name = named.read_text().strip()
+    if not name or "/" in name or name in (".", ".."):
+        raise ActorNotFoundError(f"{named}: must hold one folder name under {root}, got {name!r}")
+    folder = root / name
+    if not folder.is_dir():
+        raise ActorNotFoundError(f"{named} names {name!r}, but {folder} does not exist")
+    return actor_in(folder)

@@ -27,12 +27,12 @@ def _ros_environment() -> dict:
 
 def _choose_actor(folder: str | None):
     """(ActorChoice or None, error text or None)."""
-    from ascento_bringup.actors import ActorNotFoundError, actor_in, newest_actor
+    from ascento_bringup.actors import ActorNotFoundError, actor_in, default_actor
 
     try:
         if folder:
             return actor_in(Path(folder)), None
-        return newest_actor(), None
+        return default_actor(), None
     except (ActorNotFoundError, OSError) as error:
         return None, str(error)
 
@@ -68,8 +68,9 @@ def _run_supervised(children, config) -> int:
 
 def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--actor", default=None, metavar="DIR",
-                        help="actor folder (network + metadata.json); default: the newest "
-                        "folder under models/actors/ with a metadata.json")
+                        help="actor folder (network + metadata.json); default: the one "
+                        "models/actors/DEFAULT names, else the newest folder under "
+                        "models/actors/ with a metadata.json")
     teleop = parser.add_mutually_exclusive_group()
     teleop.add_argument("--teleop-device", default=None, metavar="DEV",
                         help="joystick for the teleop node (default: teleop.yaml's device_path)")
@@ -183,15 +184,16 @@ def add_demo_parser(subparsers) -> None:
     parser = subparsers.add_parser(
         "demo", help="the full stack in simulation: a step climbed by the shipped actor",
         description="Lockstep sim on a single 14 cm step, the policy node on sim time with the "
-        "newest shipped actor (models/actors/), a scripted teleop (hold, then a goal on top of "
-        "the step, stair mode on) and a monitor that prints what the robot did and whether it "
+        "default shipped actor (models/actors/DEFAULT), a scripted teleop (hold, then a goal on "
+        "top of the step, stair mode on) and a monitor that prints what the robot did and whether it "
         "reached the goal (exit code 0) or not. Without an actor it says so and runs the "
         "scripted balance demo instead (--scripted runs that one directly).")
     parser.add_argument("--scripted", action="store_true",
                         help="the scripted balance demo (no policy): sim + a balance controller "
                         "over DDS")
     parser.add_argument("--actor", default=None, metavar="DIR",
-                        help="actor folder; default: the newest under models/actors/")
+                        help="actor folder; default: the one models/actors/DEFAULT names, "
+                        "else the newest")
     parser.add_argument("--config", default=None, metavar="FILE",
                         help="bringup YAML (default: ascento_bringup/config/bringup.yaml)")
     parser.add_argument("--set", dest="overrides", action="append", default=[],

@@ -10,7 +10,7 @@ from ascento_core.config import ConfigError
 from ascento_core.math3d import quat_from_axis_angle, quat_from_yaw
 from ascento_core.terrain import make_terrain
 
-from ascento_bringup.actors import ActorNotFoundError, newest_actor
+from ascento_bringup.actors import ActorNotFoundError, default_actor, newest_actor
 from ascento_bringup.demo_core import (CLIMB, DONE, HOLD, DemoMonitorCore, GoalScript,
                                        GroundTruthSample, format_verdict)
 from ascento_bringup.settings import load_bringup_config, parse_overrides
@@ -191,3 +191,25 @@ def test_a_base_crossing_the_step_edge_at_ride_height_is_not_a_fall():
     point = monitor(fall_support_reach_m=0.0)
     point.observe(sample(0.0, 0.05, z=step_top + 0.1))
     assert point.fell_at_s == 0.0
+
+
+def test_the_default_actor_is_the_one_named_in_DEFAULT_else_the_newest(tmp_path):
+    write_actor(tmp_path / "a_named")
+    write_actor(tmp_path / "b_newer")
+    old = time.time() - 100
+    os.utime(tmp_path / "a_named" / "metadata.json", (old, old))
+    assert default_actor(tmp_path).folder == tmp_path / "b_newer"  # no DEFAULT: the newest
+    (tmp_path / "DEFAULT").write_text("a_named\n")
+    assert default_actor(tmp_path).folder == tmp_path / "a_named"
+    (tmp_path / "DEFAULT").write_text("gone\n")
+    with pytest.raises(ActorNotFoundError, match="names 'gone'"):
+        default_actor(tmp_path)
+    (tmp_path / "DEFAULT").write_text("../elsewhere\n")
+    with pytest.raises(ActorNotFoundError, match="one folder name"):
+        default_actor(tmp_path)
+
+
+def test_the_shipped_DEFAULT_names_a_shipped_actor():
+    from ascento_bringup.actors import DEFAULT_FILE, actors_dir
+    assert (actors_dir() / DEFAULT_FILE).is_file()
+    assert default_actor().folder.name == (actors_dir() / DEFAULT_FILE).read_text().strip()
