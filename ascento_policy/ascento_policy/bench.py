@@ -124,6 +124,7 @@ class MachineSampler:
         self._read = read
         self.times_ns: list[int] = []
         self.values: dict[str, list[float]] = {}
+        self.skipped_samples = 0  # a counter went away mid-run (its thread ended)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="machine-sampler", daemon=True)
 
@@ -142,7 +143,8 @@ class MachineSampler:
         while not self._stop.wait(self.period_s):
             sample = self._read()
             if set(sample) != set(self.values):
-                continue  # a thread went away mid-run: keep the series aligned
+                self.skipped_samples += 1  # keeps the series aligned; reported by the bench
+                continue
             self.times_ns.append(time.monotonic_ns())
             for name, value in sample.items():
                 self.values[name].append(value)
@@ -318,7 +320,8 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                 base.update(ticks=schedule.ticks, missed=schedule.missed_ticks,
                             overruns=schedule.overruns, majflt=usage.ru_majflt,
                             minflt=usage.ru_minflt, steal_s=cpu_steal_s(),
-                            since_ns=time.monotonic_ns())
+                            since_ns=time.monotonic_ns(),
+                            late_total=schedule.late_wakeups_total)
                 node.stats.reset()
                 log(f"measuring {seconds:g} s ...")
                 phase.update(name="measuring", until=now + seconds)
@@ -346,6 +349,11 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
                            "notes": probe_info["notes"]}
         stalls["late_wakeup_threshold_ms"] = schedule.late_threshold_ns / 1e6
         stalls["counters_sampled"] = sorted(sampler.values)
+        stalls["samples_skipped"] = sampler.skipped_samples
+        # The schedule keeps the latest LATE_WAKEUPS_KEPT: more than that, and the oldest of
+        # the window are not attributed.
+        stalls["late_wakeups_not_kept"] = max(
+            0, schedule.late_wakeups_total - base["late_total"] - stalls["late_wakeups"])
         # A fault (a stale sensor: the sim process stalled) and the machine's work before it.
         stalls["faults"] = []
         for t_ns, reason in fault_times:

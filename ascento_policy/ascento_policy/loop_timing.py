@@ -91,6 +91,7 @@ class DeadlineSchedule:
         self.late_threshold_ns = (self.period_ns // 10 if late_threshold_ns is None
                                   else int(late_threshold_ns))
         self.late_wakeups: deque[tuple[int, int, int]] = deque(maxlen=self.LATE_WAKEUPS_KEPT)
+        self.late_wakeups_total = 0  # kept or not
 
     @staticmethod
     def aligned(now_ns: int, period_ns: int) -> int:
@@ -108,6 +109,7 @@ class DeadlineSchedule:
         self.missed_ticks += missed
         if late >= self.late_threshold_ns:
             self.late_wakeups.append((int(now_ns), late, missed))
+            self.late_wakeups_total += 1
         deadline = self.next_deadline_ns + missed * self.period_ns
         self.next_deadline_ns = deadline + self.period_ns
         self.ticks += 1

@@ -31,6 +31,7 @@ def test_bench_policy_prints_the_figures_of_a_short_run():
                                                     "kernel_memory_work", "unexplained")) \
         <= figures["missed_ticks"]
     assert stalls["probe"]["gaps_over_5_ms"] >= 0 and stalls["probe"]["notes"] == []
+    assert stalls["samples_skipped"] == 0 and stalls["late_wakeups_not_kept"] == 0
     assert "cpu_steal" in stalls["counters_sampled"] or not stalls["sampled"]
     assert isinstance(stalls["faults"], list)
     assert stalls["late_wakeups"] >= len(stalls["worst_late_wakeups"])

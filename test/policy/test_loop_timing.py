@@ -123,4 +123,6 @@ def test_late_wakeups_at_or_above_a_tenth_of_the_period_are_kept():
     for k in range(DeadlineSchedule.LATE_WAKEUPS_KEPT + 5):
         bounded.wake(k * 20 * MS)
     assert len(bounded.late_wakeups) == DeadlineSchedule.LATE_WAKEUPS_KEPT
+    assert bounded.late_wakeups_total == DeadlineSchedule.LATE_WAKEUPS_KEPT + 5
+    assert s.late_wakeups_total == 2
     assert bounded.late_wakeups[-1][0] == (DeadlineSchedule.LATE_WAKEUPS_KEPT + 4) * 20 * MS

@@ -100,6 +100,7 @@ def test_the_sampler_records_aligned_series_and_stops():
     n = len(sampler.times_ns)
     assert n >= 5 and sampler.times_ns == sorted(sampler.times_ns)
     assert len(sampler.values["cpu_steal"]) == len(sampler.values["kdamond.0"]) == n
+    assert sampler.skipped_samples == 0
     assert sampler.values["kdamond.0"] == [2 * v for v in sampler.values["cpu_steal"]]
     time.sleep(0.03)
     assert len(sampler.times_ns) == n  # stopped
@@ -118,3 +119,20 @@ def test_the_probe_reports_gaps_above_its_threshold_and_parses_back(tmp_path):
     quiet = io.StringIO()
     run_probe(0.02, threshold_ms=1000.0, out=quiet)
     assert parse_probe_output(quiet.getvalue())[0] == []
+
+
+def test_a_counter_that_goes_away_skips_samples_and_counts_them():
+    calls = {"n": 0}
+
+    def read():
+        calls["n"] += 1
+        values = {"cpu_steal": float(calls["n"])}
+        if calls["n"] < 4:  # the first read (start) and two samples have the thread
+            values["kswapd0"] = 0.0
+        return values
+
+    sampler = MachineSampler(period_s=0.005, read=read).start()
+    time.sleep(0.08)
+    sampler.stop()
+    assert len(sampler.times_ns) == 2 and sampler.skipped_samples >= 3
+    assert len(sampler.values["cpu_steal"]) == len(sampler.values["kswapd0"]) == 2
