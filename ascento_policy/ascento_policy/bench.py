@@ -179,6 +179,18 @@ def probe_gap_ms_overlapping(probe_gaps, start_ns: int, end_ns: int,
     return round(longest / 1e6, 1)
 
 
+def machine_activity(times_ns, counters: dict, probe_gaps, counter_window: tuple[int, int],
+                     probe_interval: tuple[int, int]) -> dict:
+    """What the machine did around one event: ``steal_ms`` and ``kernel_ms`` (the threads that
+    ran) over ``counter_window``, ``probe_gap_ms`` (the longest stall probe gap overlapping
+    ``probe_interval``)."""
+    grew = {name: delta_ms_between(times_ns, values, *counter_window)
+            for name, values in counters.items()}
+    return {"steal_ms": grew.pop("cpu_steal", None),
+            "probe_gap_ms": probe_gap_ms_overlapping(probe_gaps, *probe_interval),
+            "kernel_ms": {k: v for k, v in grew.items() if v}}
+
+
 def attribute_late_wakeups(late_wakeups, since_ns: int, times_ns, counters: dict,
                            probe_gaps=(), margin_ns: int = 50_000_000, keep: int = 20) -> dict:
     """What each of the loop's late wake-ups (``(woke_ns, late_ns, missed)``, after
@@ -194,20 +206,15 @@ def attribute_late_wakeups(late_wakeups, since_ns: int, times_ns, counters: dict
     kernel_ms}`` (``t_s`` from ``since_ns``; ``kernel_ms`` only the threads that ran) and
     ``sampled`` (False: no counter samples, steal and kernel work are not attributed).
     """
-    events = [e for e in late_wakeups if e[0] >= since_ns]
-    kernel = [name for name in counters if name != "cpu_steal"]
     rows = []
-    for woke_ns, late_ns, missed in events:
-        window = (woke_ns - late_ns - margin_ns, woke_ns + margin_ns)
-        steal = (delta_ms_between(times_ns, counters["cpu_steal"], *window)
-                 if "cpu_steal" in counters else None)
-        ran = {name: delta_ms_between(times_ns, counters[name], *window) for name in kernel}
+    for woke_ns, late_ns, missed in late_wakeups:
+        if woke_ns < since_ns:
+            continue
+        stall = (woke_ns - late_ns, woke_ns)
         rows.append({"t_s": round((woke_ns - since_ns) / 1e9, 3),
                      "late_ms": round(late_ns / 1e6, 2), "missed": int(missed),
-                     "steal_ms": steal,
-                     "probe_gap_ms": probe_gap_ms_overlapping(probe_gaps, woke_ns - late_ns,
-                                                              woke_ns),
-                     "kernel_ms": {k: v for k, v in ran.items() if v}})
+                     **machine_activity(times_ns, counters, probe_gaps,
+                                        (stall[0] - margin_ns, stall[1] + margin_ns), stall)})
 
     def cause(row) -> str:
         if row["steal_ms"]:
@@ -360,13 +367,9 @@ def run_benchmark(seconds: float, model: str | None = None, kind: str = "onnx",
             if t_ns < base["since_ns"]:
                 continue
             window = (t_ns - FAULT_LOOKBACK_NS, t_ns + 50_000_000)
-            grew = {name: delta_ms_between(sampler.times_ns, values, *window)
-                    for name, values in sampler.values.items()}
             stalls["faults"].append({
                 "t_s": round((t_ns - base["since_ns"]) / 1e9, 3), "reason": reason,
-                "steal_ms": grew.pop("cpu_steal", None),
-                "probe_gap_ms": probe_gap_ms_overlapping(gaps, *window),
-                "kernel_ms": {k: v for k, v in grew.items() if v}})
+                **machine_activity(sampler.times_ns, sampler.values, gaps, window, window)})
         summary = node.summary()
         usage = resource.getrusage(resource.RUSAGE_SELF)
         # A page fault in the loop's process (a major one reads from disk) stalls the tick that

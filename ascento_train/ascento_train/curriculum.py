@@ -50,22 +50,20 @@ class Curriculum:
     def load_state_dict(self, state: dict) -> None:
         levels = np.asarray(state["levels"], dtype=np.int64)
         saved_columns = np.asarray(state.get("columns", self.columns), dtype=np.int64)
+        self.randomized_at_top = int(state.get("randomized_at_top", 0))
         self.resized_on_load = None
-        if levels.shape != self.levels.shape:
-            self.levels = self._levels_drawn_from(np.minimum(levels, self.num_levels - 1),
-                                                  saved_columns)
-            self.resized_on_load = (int(levels.size), int(self.levels.size))
-            self.reassigned_on_load = 0
-            self.randomized_at_top = int(state.get("randomized_at_top", 0))
-            return
+        self.reassigned_on_load = 0
         levels = np.minimum(levels, self.num_levels - 1)
+        if levels.shape != self.levels.shape:
+            self.levels = self._levels_drawn_from(levels, saved_columns)
+            self.resized_on_load = (int(levels.size), int(self.levels.size))
+            return
         # An env whose column changed (other column weights) starts its new column afresh:
         # a level earned on a slope says nothing about a step.
         moved = saved_columns != self.columns
         self.reassigned_on_load = int(moved.sum())
         levels[moved] = self.rng.integers(0, self.start_level_max + 1, size=int(moved.sum()))
         self.levels = levels
-        self.randomized_at_top = int(state.get("randomized_at_top", 0))
 
     def _levels_drawn_from(self, saved_levels: np.ndarray, saved_columns: np.ndarray) -> np.ndarray:
         """A different env count (a resume with more or fewer envs): each env draws its level

@@ -39,6 +39,7 @@ CONTACT_WINDOW_STEPS = 5
 TERMINATION_CAUSES = ("base_contact", "thigh_contact", "tilt", "low_base", "off_tile",
                       "physics_reset")
 PHYSICS_RESET_CAUSE = TERMINATION_CAUSES.index("physics_reset")
+_OFF_TILE_CAUSE = TERMINATION_CAUSES.index("off_tile")
 
 # Privileged terms (critic only): name, size, scale (paper's Table, "Privileged Information").
 PRIVILEGED_TERMS = (
@@ -464,7 +465,7 @@ class AscentoStairEnv:
             (np.abs(s["base_xy"]) > limit).any(axis=1)])
         fell = conditions.any(axis=0)
         self.termination_cause = np.where(fell, conditions.argmax(axis=0), -1)
-        self.counters["off_tile"] += int(conditions[4].sum())
+        self.counters["off_tile"] += int(conditions[_OFF_TILE_CAUSE].sum())
         return fell
 
     def _finish_episodes(self, done, time_out, s, terms) -> dict:

@@ -147,9 +147,10 @@ def evaluation_config(contract, low_base_support_reach_m: float | None = None):
     from ascento_core.config import load_config
     from ascento_train.config import TrainConfig, load_train_config
 
-    protocol = load_train_config().task
+    current = load_train_config()
+    protocol = current.task
     recorded = contract.training.get("config") if isinstance(contract.training, dict) else None
-    config = load_config(TrainConfig, recorded) if recorded else load_train_config()
+    config = load_config(TrainConfig, recorded) if recorded else current
     # What counts as a fall is the protocol's, whatever the actor was trained with.
     config.task.max_tilt_rad = protocol.max_tilt_rad
     config.task.min_base_height_m = protocol.min_base_height_m
