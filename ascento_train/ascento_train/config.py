@@ -97,6 +97,14 @@ class TaskConfig:
         0.0, "fraction of the episodes on non-stairs tiles whose stair mode is 1 (0 = the "
         "paper: 1 on the stairs columns only), so that stair mode left on over other terrain "
         "is in the training distribution", in_range(0, 1))
+    hold_then_go_fraction: float = field(
+        0.0, "fraction of the episodes that start with a hold phase (goal at the spawn, stair "
+        "mode off, for a time drawn from hold_then_go_s) and then get their goal and stair mode "
+        "and the full T: the order an operator gives commands in (hold, stair mode on, go), "
+        "which the paper's episodes never show; 0 = the paper", in_range(0, 1))
+    hold_then_go_s: list[float] = field([0.5, 2.0], "hold phase duration range of "
+                                        "hold_then_go_fraction's episodes, s",
+                                        _positive_range_pair)
     max_tilt_rad: float = field(1.05, "terminate when the base tilts more than this", positive)
     min_base_height_m: float = field(0.15, "terminate when the base origin is lower than this "
                                      "above the ground it stands over (see "

@@ -190,6 +190,9 @@ class AscentoStairEnv:
         self.stair_mode_override: float | None = None
         # Evaluation stops simulating envs whose trial is over (None = step all).
         self.active_envs: np.ndarray | None = None
+        # Evaluation gives every trial a hold phase of this length (s) before its goal; None =
+        # task.hold_then_go_fraction's episodes only (training).
+        self.hold_first_s: float | None = None
         self._alloc()
         self._reset_envs(np.arange(self.num_envs))
         self._obs = self._compute_observations(np.ones(self.num_envs, dtype=bool))
@@ -214,6 +217,14 @@ class AscentoStairEnv:
         self.full_episode = np.ones(n, dtype=bool)
         self.episode_sums: dict[str, np.ndarray] = {}
         self.hold_position = np.zeros(n, dtype=bool)
+        # Hold-then-go episodes: the step count at which the pending goal and stair mode take
+        # over (0 = none), and each episode's length in steps (T after the go).
+        self.go_step = np.zeros(n, dtype=np.int64)
+        self.episode_steps = np.full(n, self.max_episode_length, dtype=np.int64)
+        self.pending_goal_xy = np.zeros((n, 2))
+        self.pending_goal_yaw = np.zeros(n)
+        self.pending_goal_z = np.zeros(n)
+        self.pending_stair_mode = np.zeros(n)
 
     @property
     def tile_ids(self) -> np.ndarray:
@@ -252,6 +263,7 @@ class AscentoStairEnv:
             self.stair_mode[env_ids] = self.stair_mode_override
 
         ground = self.tiles.heights.lookup(tile_ids, spawn_xy[:, 0], spawn_xy[:, 1])
+        self._draw_hold_then_go(env_ids, hold, spawn_xy, spawn_yaw, ground)
         qpos = np.zeros((k, self.physics.nq))
         qpos[:, :2] = spawn_xy
         qpos[:, 2] = ground + self.robot.default_base_height_m + 0.01
@@ -272,6 +284,38 @@ class AscentoStairEnv:
         self.wheel_air_time_s[env_ids] = 0.0
         for sums in self.episode_sums.values():
             sums[env_ids] = 0.0
+
+    def _draw_hold_then_go(self, env_ids, hold_position, spawn_xy, spawn_yaw, ground):
+        """Move the drawn goal and stair mode of hold-then-go episodes to the pending buffers and
+        hold at the spawn with stair mode off until ``go_step``."""
+        task, k = self.cfg.task, env_ids.size
+        go_steps = np.zeros(k, dtype=np.int64)
+        if self.hold_first_s is not None:
+            go_steps[:] = int(round(self.hold_first_s / self.dt))
+        elif self.training and task.hold_then_go_fraction > 0.0:
+            chosen = (self.rng.random(k) < task.hold_then_go_fraction) & ~hold_position
+            hold_s = self.rng.uniform(*task.hold_then_go_s, size=k)
+            go_steps = np.where(chosen, np.maximum(1, np.round(hold_s / self.dt)), 0).astype(np.int64)
+        self.go_step[env_ids] = go_steps
+        self.episode_steps[env_ids] = self.max_episode_length + go_steps
+        ids = env_ids[go_steps > 0]
+        if ids.size == 0:
+            return
+        holding = go_steps > 0
+        self.pending_goal_xy[ids] = self.goal_xy[ids]
+        self.pending_goal_yaw[ids] = self.goal_yaw[ids]
+        self.pending_goal_z[ids] = self.goal_z[ids]
+        self.pending_stair_mode[ids] = self.stair_mode[ids]
+        self.goal_xy[ids] = spawn_xy[holding]
+        self.goal_yaw[ids] = spawn_yaw[holding]
+        self.goal_z[ids] = ground[holding]
+        self.stair_mode[ids] = 0.0
+
+    def _apply_go(self, ids: np.ndarray):
+        self.goal_xy[ids] = self.pending_goal_xy[ids]
+        self.goal_yaw[ids] = self.pending_goal_yaw[ids]
+        self.goal_z[ids] = self.pending_goal_z[ids]
+        self.stair_mode[ids] = self.pending_stair_mode[ids]
 
     def _sample_spawn_and_goal(self, tile_ids):
         """Paper: on steps/stairs spawn 0.3-1.0 m before the first riser facing it (+-0.1 rad),
@@ -317,6 +361,7 @@ class AscentoStairEnv:
         these truncated first episodes do not move the curriculum."""
         self.step_count[:] = self.rng.integers(0, self.max_episode_length, size=self.num_envs)
         self.full_episode[:] = False
+        self._apply_go(np.flatnonzero((self.go_step > 0) & (self.step_count >= self.go_step)))
         self.episode_length_buf[:] = torch.from_numpy(self.step_count)
 
     def decode_actions(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -346,7 +391,7 @@ class AscentoStairEnv:
         self.prev_joint_vel = state["joint_vel"]
 
         terminated = self._terminations(state)
-        time_out = self.step_count >= self.max_episode_length
+        time_out = self.step_count >= self.episode_steps
         done = terminated | time_out | bad
         rew = np.where(terminated & ~time_out, rew + self.cfg.rewards.termination, rew)
         rew = np.where(bad, 0.0, rew)
@@ -360,6 +405,9 @@ class AscentoStairEnv:
             fresh[done_ids] = True
             # a fresh episode starts at rest: its previous positions are its reset positions
             observation_previous_joint_pos[done_ids] = self.prev_joint_pos[done_ids]
+        go = (self.go_step > 0) & (self.step_count == self.go_step)
+        if go.any():
+            self._apply_go(np.flatnonzero(go))
         self._apply_pushes()
         self._obs = self._compute_observations(fresh, observation_previous_joint_pos)
         self.episode_length_buf[:] = torch.from_numpy(self.step_count)
@@ -407,7 +455,8 @@ class AscentoStairEnv:
         distance = np.linalg.norm(to_goal, axis=1)
         v_xy = s["lin_vel_world"][:, :2]
         speed = np.linalg.norm(v_xy, axis=1)
-        time_s = self.step_count * dt
+        # Reward #1's window is the last T_r of the T after the go (hold-then-go episodes).
+        time_s = (self.step_count - self.go_step) * dt
         bearing = np.arctan2(to_goal[:, 1], to_goal[:, 0])
         terms = {
             "position": R.position(distance, time_s, task.episode_length_s, task.reward_window_s,

@@ -68,7 +68,7 @@ def cell_terrains(config, terrain: str, height_m: float | None, seed: int):
 
 
 def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None,
-                  stair_mode: bool, trials: int, seed: int) -> dict:
+                  stair_mode: bool, trials: int, seed: int, hold_first_s: float = 0.0) -> dict:
     from ascento_train.env import TERMINATION_CAUSES, AscentoStairEnv
 
     terrains, stairs = cell_terrains(config, terrain, height_m, seed)
@@ -78,6 +78,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
     # Spread trials evenly over the cell's tiles (levels of the one column).
     env.curriculum.levels[:] = np.arange(trials) % len(terrains)
     env.stair_mode_override = 1.0 if stair_mode else 0.0
+    env.hold_first_s = hold_first_s if hold_first_s > 0.0 else None
     env.reset()
     obs = env.get_observations()["policy"]
     result = np.full(trials, np.nan)
@@ -94,7 +95,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
     last_rise = np.zeros(trials)
     t0 = time.monotonic()
     with torch.inference_mode():
-        for _ in range(env.max_episode_length):
+        for _ in range(int(env.episode_steps.max())):
             if riser_x is not None:
                 qpos = env.physics.qpos
                 running = np.isnan(result)
@@ -120,7 +121,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             "height_m": height_m, "stair_mode": bool(stair_mode), "trials": int(trials),
             "success_rate": float(success.mean()), "fall_rate": float(fell.mean()),
             "median_final_distance_m": float(np.median(np.where(np.isfinite(result), result, 99.0))),
-            "wall_s": round(time.monotonic() - t0, 2),
+            "wall_s": round(time.monotonic() - t0, 2), "hold_first_s": float(hold_first_s),
             "fall_causes": {name: float((cause == i).mean())
                             for i, name in enumerate(TERMINATION_CAUSES) if (cause == i).any()}}
     if riser_x is not None:
@@ -172,25 +173,31 @@ def evaluation_config(contract, low_base_support_reach_m: float | None = None):
 
 def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
                  heights=STEP_HEIGHTS_M, include_other: bool = True, stair_modes=(True, False),
-                 progress=None, low_base_support_reach_m: float | None = None) -> dict:
+                 progress=None, low_base_support_reach_m: float | None = None,
+                 hold_first_s: float = 0.0) -> dict:
     from ascento_train.export import load_exported
 
+    if not hold_first_s >= 0.0:
+        raise ValueError(f"--hold-first-s must be >= 0 s, got {hold_first_s}")
     torch.set_num_threads(1)
     policy, contract = load_exported(policy_dir)
     config = evaluation_config(contract, low_base_support_reach_m)
     cells = []
     for mode in stair_modes:
         for h in heights:
-            cells.append(evaluate_cell(policy, contract, config, "step", float(h), mode, trials, seed))
+            cells.append(evaluate_cell(policy, contract, config, "step", float(h), mode, trials,
+                                       seed, hold_first_s))
             if progress:
                 progress(cells[-1])
         if include_other:
-            cells.append(evaluate_cell(policy, contract, config, "other", None, mode, trials, seed))
+            cells.append(evaluate_cell(policy, contract, config, "other", None, mode, trials,
+                                       seed, hold_first_s))
             if progress:
                 progress(cells[-1])
     return {"policy": str(policy_dir), "fingerprint": contract.fingerprint, "trials": trials,
             "seed": seed, "success_radius_m": config.task.success_radius_m,
-            "low_base_support_reach_m": config.task.low_base_support_reach_m, "cells": cells}
+            "low_base_support_reach_m": config.task.low_base_support_reach_m,
+            "hold_first_s": float(hold_first_s), "cells": cells}
 
 
 def markdown_table(result: dict, name: str = "") -> str:
@@ -277,11 +284,15 @@ def encode_png(img: np.ndarray) -> bytes:
             + chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b""))
 
 
-def write_outputs(policy_dir: Path, result: dict, name: str) -> None:
+def write_outputs(policy_dir: Path, result: dict, name: str, stem: str = "eval") -> None:
     policy_dir = Path(policy_dir)
-    (policy_dir / "eval.json").write_text(json.dumps(result, indent=2) + "\n")
-    (policy_dir / "eval.md").write_text(f"# Evaluation of {name}\n\n" + markdown_table(result, name)
-                                        + "\nPlot: eval.png (groups = cells left to right: "
+    title = f"# Evaluation of {name}\n\n"
+    if result.get("hold_first_s", 0.0) > 0.0:
+        title += (f"Every trial first held position for {result['hold_first_s']:g} s with stair "
+                  "mode off, then got its cell's goal and stair mode (`--hold-first-s`).\n\n")
+    (policy_dir / f"{stem}.json").write_text(json.dumps(result, indent=2) + "\n")
+    (policy_dir / f"{stem}.md").write_text(title + markdown_table(result, name)
+                                        + f"\nPlot: {stem}.png (groups = cells left to right: "
                                         "step heights then other terrains; blue = bool on, "
                                         "orange = bool off; grid lines at 25/50/75/100 %).\n")
     heights = sorted({c["height_m"] for c in result["cells"] if c["height_m"] is not None})
@@ -292,7 +303,7 @@ def write_outputs(policy_dir: Path, result: dict, name: str) -> None:
             cell = next((c for c in result["cells"] if c["stair_mode"] == mode and c["height_m"] == h), None)
             values.append(cell["success_rate"] if cell else float("nan"))
         groups.append((str(h), values))
-    write_png_bars(policy_dir / "eval.png", groups)
+    write_png_bars(policy_dir / f"{stem}.png", groups)
 
 
 def run(args) -> int:
@@ -306,16 +317,21 @@ def run(args) -> int:
     try:
         result = run_protocol(args.policy, args.trials, args.seed, heights,
                               include_other=not args.no_other, progress=progress,
-                              low_base_support_reach_m=args.low_base_support_reach_m)
-    except (ContractError, FileNotFoundError) as error:
+                              low_base_support_reach_m=args.low_base_support_reach_m,
+                              hold_first_s=args.hold_first_s)
+    except (ContractError, FileNotFoundError, ValueError) as error:
         print(f"ascento eval: {error}", file=sys.stderr)
         return 2
+    hold_first = args.hold_first_s > 0.0
     if not args.no_write:
-        write_outputs(args.policy, result, Path(args.policy).name)
+        write_outputs(args.policy, result, Path(args.policy).name,
+                      stem="eval_hold_first" if hold_first else "eval")
         if args.record:
             from ascento_train.export import update_evaluation
-            update_evaluation(args.policy, {"cells": result["cells"], "trials": result["trials"],
-                                            "seed": result["seed"]})
+            record = {"cells": result["cells"], "trials": result["trials"], "seed": result["seed"]}
+            if hold_first:
+                record["hold_first_s"] = args.hold_first_s
+            update_evaluation(args.policy, record, key="hold_first" if hold_first else None)
     if args.json:
         print(json.dumps(result))
     else:
@@ -334,6 +350,11 @@ def add_protocol_arguments(parser, *, trials: int, heights_m) -> None:
                         help="the low-base fall check's reach (task.low_base_support_reach_m; "
                         "default: config/train.yaml's; 0 = the rule actors up to v5 were "
                         "measured with)")
+    parser.add_argument("--hold-first-s", type=float, default=0.0,
+                        help="every trial first holds position for this long with stair mode "
+                        "off (goal at the spawn), then gets its cell's goal and stair mode and "
+                        "the 6 s: the demo's and an operator's order of commands (0 = the "
+                        "paper's protocol)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 

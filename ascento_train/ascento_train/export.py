@@ -157,10 +157,21 @@ def load_exported(policy_dir: Path):
     return module, contract
 
 
-def update_evaluation(policy_dir: Path, evaluation: dict) -> None:
+def update_evaluation(policy_dir: Path, evaluation: dict, key: str | None = None) -> None:
+    """Store the paper protocol's results as the metadata's evaluation record (``key`` None),
+    or another protocol's under ``key`` inside it; each keeps the other's."""
     contract = load_contract(Path(policy_dir) / METADATA)
-    contract.evaluation = evaluation
+    record = dict(contract.evaluation) if isinstance(contract.evaluation, dict) else {}
+    if key is None:
+        kept = {k: record[k] for k in EXTRA_EVALUATIONS if k in record}
+        contract.evaluation = {**evaluation, **kept}
+    else:
+        record[key] = evaluation
+        contract.evaluation = record
     contract.save(Path(policy_dir) / METADATA)
+
+
+EXTRA_EVALUATIONS = ("hold_first",)
 
 
 def run(args) -> int:

@@ -1,0 +1,86 @@
+"""Hold-then-go episodes (task.hold_then_go_fraction) and the eval's --hold-first-s: hold at the
+spawn with stair mode off, then the episode's goal and stair mode, then the full T."""
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from ascento_core.contract import load_contract
+from ascento_train.env import AscentoStairEnv
+from ascento_train.evaluate import run_protocol
+from ascento_train.export import export_random_actor, update_evaluation
+
+from conftest import small_config
+
+
+def hold_config(fraction=1.0, hold_s=(0.1, 0.1), **task):
+    return small_config(task={"hold_then_go_fraction": fraction, "hold_then_go_s": list(hold_s),
+                              "hold_position_fraction": 0.0, "episode_length_s": 0.2,
+                              "reward_window_s": 0.1, **task},
+                        randomization={"push_max_speed_m_s": 0.0})
+
+
+def test_the_hold_phase_has_the_spawn_as_goal_and_stair_mode_off_then_the_drawn_goal():
+    env = AscentoStairEnv(hold_config())
+    go_steps = int(round(0.1 / env.dt))
+    assert (env.go_step == go_steps).all()
+    assert (env.episode_steps == env.max_episode_length + go_steps).all()
+    np.testing.assert_allclose(env.goal_xy, env.spawn_xy)
+    assert (env.stair_mode == 0.0).all()
+    stairs_tiles = env.tiles.stairs[env.tile_ids]
+    assert stairs_tiles.any(), "the small config has a stairs column"
+    np.testing.assert_array_equal(env.pending_stair_mode, stairs_tiles.astype(float))
+    pending = env.pending_goal_xy.copy()
+    assert np.linalg.norm(pending - env.spawn_xy, axis=1).min() > 0.05
+    still = torch.zeros((env.num_envs, 6))
+    for _ in range(go_steps - 1):
+        env.step(still)
+        np.testing.assert_allclose(env.goal_xy, env.spawn_xy)
+    obs_before = env.get_observations()["policy"].clone()
+    _, _, done, _ = env.step(still)
+    running = ~done.numpy().astype(bool)
+    assert running.any()
+    np.testing.assert_allclose(env.goal_xy[running], pending[running])
+    np.testing.assert_array_equal(env.stair_mode[running], stairs_tiles[running].astype(float))
+    # The observation after the go carries the new goal direction and stair mode.
+    assert not torch.equal(env.get_observations()["policy"][running], obs_before[running])
+
+
+def test_reward_one_is_paid_in_the_last_window_after_the_go_and_the_episode_lasts_hold_plus_t():
+    env = AscentoStairEnv(hold_config())
+    still = torch.zeros((env.num_envs, 6))
+    go_steps = int(round(0.1 / env.dt))
+    length = go_steps + env.max_episode_length
+    window_start = length - int(round(0.1 / env.dt))
+    for step in range(1, length):
+        _, _, done, _ = env.step(still)
+        assert not done.any(), f"an env ended at step {step} of {length} (standing still)"
+        paid = env.episode_sums["position"] > 0
+        assert paid.any() == (step > window_start), f"reward #1 at step {step}"
+    _, _, done, extras = env.step(still)
+    assert done.all(), "every episode ends after hold + T"
+    assert (extras["episodes"]["sums"]["position"] > 0).all()
+
+
+def test_a_fraction_of_zero_draws_nothing_and_keeps_the_paper_episode():
+    env = AscentoStairEnv(hold_config(fraction=0.0))
+    assert (env.go_step == 0).all() and (env.episode_steps == env.max_episode_length).all()
+    with pytest.raises(Exception, match="hold_then_go_fraction"):
+        hold_config(fraction=1.5)
+
+
+def test_eval_hold_first_runs_hold_plus_t_and_is_recorded_beside_the_paper_protocol(tmp_path):
+    export_random_actor(tmp_path)
+    result = run_protocol(tmp_path, trials=4, heights=(0.14,), include_other=False,
+                          stair_modes=(True,), hold_first_s=0.5)
+    assert result["hold_first_s"] == 0.5
+    assert [c["hold_first_s"] for c in result["cells"]] == [0.5]
+    with pytest.raises(ValueError, match="hold-first-s"):
+        run_protocol(tmp_path, trials=4, heights=(0.14,), include_other=False, hold_first_s=-1.0)
+    update_evaluation(tmp_path, {"cells": ["paper"], "trials": 4})
+    update_evaluation(tmp_path, {"cells": ["hold"]}, key="hold_first")
+    update_evaluation(tmp_path, {"cells": ["paper again"], "trials": 4})
+    record = load_contract(tmp_path / "metadata.json").evaluation
+    assert record["cells"] == ["paper again"] and record["hold_first"] == {"cells": ["hold"]}
+    json.dumps(record)
