@@ -2,8 +2,8 @@
 under ``models/actors/`` with a metadata.json.
 
 Why a named default: the actor with the best evaluation table is not always the one that does
-best in the demo's one scenario (docs/training.md, ascento_stairs_v6), and a fresh clone's file
-times say only in which order git wrote the files.
+best in the demo's one scenario (docs/training.md: ascento_stairs_v6 against v5), and a fresh
+clone's file times say only in which order git wrote the files.
 """
 from __future__ import annotations
 
