@@ -298,10 +298,10 @@ class AscentoStairEnv:
             go_steps = np.where(chosen, np.maximum(1, np.round(hold_s / self.dt)), 0).astype(np.int64)
         self.go_step[env_ids] = go_steps
         self.episode_steps[env_ids] = self.max_episode_length + go_steps
-        ids = env_ids[go_steps > 0]
+        holding = go_steps > 0
+        ids = env_ids[holding]
         if ids.size == 0:
             return
-        holding = go_steps > 0
         self.pending_goal_xy[ids] = self.goal_xy[ids]
         self.pending_goal_yaw[ids] = self.goal_yaw[ids]
         self.pending_goal_z[ids] = self.goal_z[ids]
