@@ -193,6 +193,9 @@ class AscentoStairEnv:
         # Evaluation gives every trial a hold phase of this length (s) before its goal; None =
         # task.hold_then_go_fraction's episodes only (training).
         self.hold_first_s: float | None = None
+        # Evaluation can keep the episode's stair mode through the hold (only the goal changes
+        # at the go), to tell the goal jump's effect from the stair-mode switch's.
+        self.hold_keeps_stair_mode = False
         self._alloc()
         self._reset_envs(np.arange(self.num_envs))
         self._obs = self._compute_observations(np.ones(self.num_envs, dtype=bool))
@@ -309,7 +312,8 @@ class AscentoStairEnv:
         self.goal_xy[ids] = spawn_xy[holding]
         self.goal_yaw[ids] = spawn_yaw[holding]
         self.goal_z[ids] = ground[holding]
-        self.stair_mode[ids] = 0.0
+        if not self.hold_keeps_stair_mode:
+            self.stair_mode[ids] = 0.0
 
     def _apply_go(self, ids: np.ndarray):
         self.goal_xy[ids] = self.pending_goal_xy[ids]

@@ -68,7 +68,8 @@ def cell_terrains(config, terrain: str, height_m: float | None, seed: int):
 
 
 def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None,
-                  stair_mode: bool, trials: int, seed: int, hold_first_s: float = 0.0) -> dict:
+                  stair_mode: bool, trials: int, seed: int, hold_first_s: float = 0.0,
+                  hold_keeps_stair_mode: bool = False) -> dict:
     from ascento_train.env import TERMINATION_CAUSES, AscentoStairEnv
 
     terrains, stairs = cell_terrains(config, terrain, height_m, seed)
@@ -79,6 +80,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
     env.curriculum.levels[:] = np.arange(trials) % len(terrains)
     env.stair_mode_override = 1.0 if stair_mode else 0.0
     env.hold_first_s = hold_first_s if hold_first_s > 0.0 else None
+    env.hold_keeps_stair_mode = hold_keeps_stair_mode
     env.reset()
     obs = env.get_observations()["policy"]
     result = np.full(trials, np.nan)
@@ -122,6 +124,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             "success_rate": float(success.mean()), "fall_rate": float(fell.mean()),
             "median_final_distance_m": float(np.median(np.where(np.isfinite(result), result, 99.0))),
             "wall_s": round(time.monotonic() - t0, 2), "hold_first_s": float(hold_first_s),
+            "hold_keeps_stair_mode": bool(hold_keeps_stair_mode),
             "fall_causes": {name: float((cause == i).mean())
                             for i, name in enumerate(TERMINATION_CAUSES) if (cause == i).any()}}
     if riser_x is not None:
@@ -174,11 +177,13 @@ def evaluation_config(contract, low_base_support_reach_m: float | None = None):
 def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
                  heights=STEP_HEIGHTS_M, include_other: bool = True, stair_modes=(True, False),
                  progress=None, low_base_support_reach_m: float | None = None,
-                 hold_first_s: float = 0.0) -> dict:
+                 hold_first_s: float = 0.0, hold_keeps_stair_mode: bool = False) -> dict:
     from ascento_train.export import load_exported
 
     if not hold_first_s >= 0.0:
         raise ValueError(f"--hold-first-s must be >= 0 s, got {hold_first_s}")
+    if hold_keeps_stair_mode and hold_first_s == 0.0:
+        raise ValueError("--hold-keeps-stair-mode needs --hold-first-s > 0")
     torch.set_num_threads(1)
     policy, contract = load_exported(policy_dir)
     config = evaluation_config(contract, low_base_support_reach_m)
@@ -186,18 +191,19 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
     for mode in stair_modes:
         for h in heights:
             cells.append(evaluate_cell(policy, contract, config, "step", float(h), mode, trials,
-                                       seed, hold_first_s))
+                                       seed, hold_first_s, hold_keeps_stair_mode))
             if progress:
                 progress(cells[-1])
         if include_other:
             cells.append(evaluate_cell(policy, contract, config, "other", None, mode, trials,
-                                       seed, hold_first_s))
+                                       seed, hold_first_s, hold_keeps_stair_mode))
             if progress:
                 progress(cells[-1])
     return {"policy": str(policy_dir), "fingerprint": contract.fingerprint, "trials": trials,
             "seed": seed, "success_radius_m": config.task.success_radius_m,
             "low_base_support_reach_m": config.task.low_base_support_reach_m,
-            "hold_first_s": float(hold_first_s), "cells": cells}
+            "hold_first_s": float(hold_first_s),
+            "hold_keeps_stair_mode": bool(hold_keeps_stair_mode), "cells": cells}
 
 
 def markdown_table(result: dict, name: str = "") -> str:
@@ -288,8 +294,10 @@ def write_outputs(policy_dir: Path, result: dict, name: str, stem: str = "eval")
     policy_dir = Path(policy_dir)
     title = f"# Evaluation of {name}\n\n"
     if result.get("hold_first_s", 0.0) > 0.0:
-        title += (f"Every trial first held position for {result['hold_first_s']:g} s with stair "
-                  "mode off, then got its cell's goal and stair mode (`--hold-first-s`).\n\n")
+        mode = ("its cell's stair mode already on or off" if result.get("hold_keeps_stair_mode")
+                else "stair mode off")
+        title += (f"Every trial first held position for {result['hold_first_s']:g} s with {mode}, "
+                  "then got its cell's goal and stair mode (`--hold-first-s`).\n\n")
     (policy_dir / f"{stem}.json").write_text(json.dumps(result, indent=2) + "\n")
     (policy_dir / f"{stem}.md").write_text(title + markdown_table(result, name)
                                         + f"\nPlot: {stem}.png (groups = cells left to right: "
@@ -318,7 +326,8 @@ def run(args) -> int:
         result = run_protocol(args.policy, args.trials, args.seed, heights,
                               include_other=not args.no_other, progress=progress,
                               low_base_support_reach_m=args.low_base_support_reach_m,
-                              hold_first_s=args.hold_first_s)
+                              hold_first_s=args.hold_first_s,
+                              hold_keeps_stair_mode=args.hold_keeps_stair_mode)
     except (ContractError, FileNotFoundError, ValueError) as error:
         print(f"ascento eval: {error}", file=sys.stderr)
         return 2
@@ -355,6 +364,9 @@ def add_protocol_arguments(parser, *, trials: int, heights_m) -> None:
                         "off (goal at the spawn), then gets its cell's goal and stair mode and "
                         "the 6 s: the demo's and an operator's order of commands (0 = the "
                         "paper's protocol)")
+    parser.add_argument("--hold-keeps-stair-mode", action="store_true",
+                        help="with --hold-first-s: the cell's stair mode holds from the start, "
+                        "only the goal changes at the go")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 

@@ -69,7 +69,7 @@ def pick_best(rows: list[dict], min_other: float) -> dict | None:
 
 def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other: bool,
                       low_base_support_reach_m: float | None = None,
-                      hold_first_s: float = 0.0) -> dict:
+                      hold_first_s: float = 0.0, hold_keeps_stair_mode: bool = False) -> dict:
     from ascento_train.evaluate import run_protocol
     from ascento_train.export import export_checkpoint
 
@@ -78,7 +78,8 @@ def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other
         return run_protocol(Path(tmp), trials, seed, heights, include_other=include_other,
                             stair_modes=(True,),
                             low_base_support_reach_m=low_base_support_reach_m,
-                            hold_first_s=hold_first_s)
+                            hold_first_s=hold_first_s,
+                            hold_keeps_stair_mode=hold_keeps_stair_mode)
 
 
 def format_row(row: dict) -> str:
@@ -100,7 +101,8 @@ def run(args) -> int:
     rows = []
     for iteration, path in snapshots:
         result = evaluate_snapshot(path, args.trials, args.seed, heights, not args.no_other,
-                                   args.low_base_support_reach_m, args.hold_first_s)
+                                   args.low_base_support_reach_m, args.hold_first_s,
+                                   args.hold_keeps_stair_mode)
         rows.append(summarize(iteration, path, result))
         if not args.json:
             print(format_row(rows[-1]), flush=True)
@@ -108,7 +110,7 @@ def run(args) -> int:
     if best is not None and args.export_best:
         export_checkpoint(Path(best["checkpoint"]), args.export_best)
     out = {"run_dir": str(args.run_dir), "trials": args.trials, "seed": args.seed,
-           "hold_first_s": args.hold_first_s,
+           "hold_first_s": args.hold_first_s, "hold_keeps_stair_mode": args.hold_keeps_stair_mode,
            "heights_m": list(heights), "min_other": args.min_other, "rows": rows, "best": best,
            "exported_to": str(args.export_best) if best is not None and args.export_best else None}
     if args.json:

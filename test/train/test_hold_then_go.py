@@ -84,3 +84,16 @@ def test_eval_hold_first_runs_hold_plus_t_and_is_recorded_beside_the_paper_proto
     record = load_contract(tmp_path / "metadata.json").evaluation
     assert record["cells"] == ["paper again"] and record["hold_first"] == {"cells": ["hold"]}
     json.dumps(record)
+
+
+def test_the_hold_can_keep_the_stair_mode_so_that_only_the_goal_changes():
+    env = AscentoStairEnv(hold_config(), training=False)
+    env.stair_mode_override = 1.0
+    env.hold_first_s = 0.1
+    env.hold_keeps_stair_mode = True
+    env.reset()
+    np.testing.assert_allclose(env.goal_xy, env.spawn_xy)
+    assert (env.stair_mode == 1.0).all()
+    env.hold_keeps_stair_mode = False
+    env.reset()
+    assert (env.stair_mode == 0.0).all() and (env.pending_stair_mode == 1.0).all()
