@@ -157,6 +157,10 @@ def load_exported(policy_dir: Path):
     return module, contract
 
 
+# Records kept beside the paper protocol's in metadata.json's evaluation (their key).
+EXTRA_EVALUATIONS = ("hold_first",)
+
+
 def update_evaluation(policy_dir: Path, evaluation: dict, key: str | None = None) -> None:
     """Store the paper protocol's results as the metadata's evaluation record (``key`` None),
     or another protocol's under ``key`` inside it; each keeps the other's."""
@@ -169,9 +173,6 @@ def update_evaluation(policy_dir: Path, evaluation: dict, key: str | None = None
         record[key] = evaluation
         contract.evaluation = record
     contract.save(Path(policy_dir) / METADATA)
-
-
-EXTRA_EVALUATIONS = ("hold_first",)
 
 
 def run(args) -> int:
