@@ -78,6 +78,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                           compute_critic=False)
     # Spread trials evenly over the cell's tiles (levels of the one column).
     env.curriculum.levels[:] = np.arange(trials) % len(terrains)
+    trial_kinds = [terrains[level].kind for level in env.curriculum.levels]
     env.stair_mode_override = 1.0 if stair_mode else 0.0
     env.hold_first_s = hold_first_s if hold_first_s > 0.0 else None
     env.hold_keeps_stair_mode = hold_keeps_stair_mode
@@ -129,7 +130,20 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                             for i, name in enumerate(TERMINATION_CAUSES) if (cause == i).any()}}
     if riser_x is not None:
         cell.update(step_outcomes(success, fell, max_advance, max_rise, last_rise, height_m))
+    else:
+        cell.update(rates_by_kind(trial_kinds, success, fell))
     return cell
+
+
+def rates_by_kind(kinds, success, fell) -> dict:
+    """Success and fall rates of an other-terrains cell per terrain kind (target 1 names them:
+    flat, slopes, pyramids, obstacles), so that a cell under 95 % says which kind it loses on.
+    ``kinds``, ``success`` and ``fell``: one entry per trial."""
+    kinds = np.asarray(kinds)
+    names = sorted(set(kinds.tolist()))
+    return {"success_by_kind": {k: float(np.asarray(success)[kinds == k].mean()) for k in names},
+            "fall_by_kind": {k: float(np.asarray(fell)[kinds == k].mean()) for k in names},
+            "trials_by_kind": {k: int((kinds == k).sum()) for k in names}}
 
 
 def step_outcomes(success, fell, max_advance_m, max_rise_m, last_rise_m, height_m) -> dict:
@@ -241,6 +255,17 @@ def markdown_table(result: dict, name: str = "") -> str:
                 f"{100 * c['success_rate']:.1f} | {100 * c['fall_rate']:.1f} | "
                 f"{100 * c['on_top_off_goal_rate']:.1f} | {100 * c['tried_not_up_rate']:.1f} | "
                 f"{100 * c['reached_riser_rate']:.1f} | {100 * c['max_base_rise_m_p50']:.1f} |")
+    kind_cells = [c for c in result["cells"] if "success_by_kind" in c]
+    if kind_cells:
+        kinds = sorted({k for c in kind_cells for k in c["success_by_kind"]})
+        lines += ["", "Other terrains by kind (% of the kind's trials, all its curriculum levels; "
+                  "success / fell):", "",
+                  "| stair mode | " + " | ".join(k.replace("_", " ") for k in kinds) + " |",
+                  "|" + "---|" * (1 + len(kinds))]
+        for c in kind_cells:
+            lines.append(f"| {'on' if c['stair_mode'] else 'off'} | " + " | ".join(
+                f"{100 * c['success_by_kind'][k]:.1f} / {100 * c['fall_by_kind'][k]:.1f}"
+                if k in c["success_by_kind"] else "-" for k in kinds) + " |")
     cause_cells = [c for c in result["cells"] if "fall_causes" in c]
     if cause_cells:
         from ascento_train.env import TERMINATION_CAUSES

@@ -6,7 +6,8 @@ import pytest
 
 from ascento_train.env import TERMINATION_CAUSES
 from ascento_train.curve import write_learning_curve
-from ascento_train.evaluate import markdown_table, run_protocol, step_outcomes, write_outputs
+from ascento_train.evaluate import (markdown_table, rates_by_kind, run_protocol, step_outcomes,
+                                     write_outputs)
 from ascento_train.export import export_random_actor
 
 
@@ -85,3 +86,29 @@ def test_step_outcomes_classify_hand_built_trials():
     assert got["on_top_off_goal_rate"] == 0.2  # trial 2
     assert got["tried_not_up_rate"] == 0.2  # trial 3: rose 8 cm > h / 3, ended low
     assert got["max_base_rise_m_p50"] == 0.08
+
+
+def test_other_terrains_rates_by_kind_and_their_table():
+    kinds = ["slope", "slope", "pyramid", "pyramid", "pyramid", "obstacles"]
+    success = np.array([True, False, True, True, False, True])
+    fell = np.array([False, True, False, False, False, False])
+    rates = rates_by_kind(kinds, success, fell)
+    assert rates["success_by_kind"] == {"obstacles": 1.0, "pyramid": 2 / 3, "slope": 0.5}
+    assert rates["fall_by_kind"] == {"obstacles": 0.0, "pyramid": 0.0, "slope": 0.5}
+    assert rates["trials_by_kind"] == {"obstacles": 1, "pyramid": 3, "slope": 2}
+    cell = {"terrain": "other_terrains", "height_m": None, "stair_mode": True, "trials": 6,
+            "success_rate": float(success.mean()), **rates}
+    table = markdown_table({"cells": [cell], "trials": 6, "success_radius_m": 0.2})
+    assert "| stair mode | obstacles | pyramid | slope |" in table
+    assert "| on | 100.0 / 0.0 | 66.7 / 0.0 | 50.0 / 50.0 |" in table
+
+
+def test_other_terrains_cell_reports_every_kind_it_ran(tmp_path):
+    export_random_actor(tmp_path)
+    result = run_protocol(tmp_path, trials=48, heights=(), include_other=True, stair_modes=(True,))
+    (cell,) = result["cells"]
+    # 4 kinds x 12 levels, one trial per tile.
+    assert cell["trials_by_kind"] == {"obstacles": 12, "pyramid": 12, "rough_pyramid": 12, "slope": 12}
+    for key, total in (("success_by_kind", "success_rate"), ("fall_by_kind", "fall_rate")):
+        weighted = sum(cell[key][k] * n for k, n in cell["trials_by_kind"].items()) / cell["trials"]
+        assert weighted == pytest.approx(cell[total])
