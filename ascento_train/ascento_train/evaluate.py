@@ -96,6 +96,10 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
     max_advance = np.full(trials, -np.inf)
     max_rise = np.zeros(trials)
     last_rise = np.zeros(trials)
+    # Backing off before the riser for a run-up (found on v7: the trials that never reach the
+    # riser drive to ~0.35 m of it, back up 0.2-1 m and run out of the 6 s).
+    max_retreat = np.zeros(trials)
+    spawn_distance = (riser_x - env.spawn_xy[:, 0]) if riser_x is not None else None
     t0 = time.monotonic()
     with torch.inference_mode():
         for _ in range(int(env.episode_steps.max())):
@@ -106,6 +110,9 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                 max_rise = np.where(running, np.maximum(max_rise, last_rise), max_rise)
                 max_advance = np.where(running, np.maximum(max_advance, qpos[:, 0] - riser_x),
                                        max_advance)
+                below_top = running & (last_rise < 0.7 * height_m)
+                max_retreat = np.where(below_top, np.maximum(max_retreat, max_advance
+                                                             - (qpos[:, 0] - riser_x)), max_retreat)
             actions = torch.clamp(policy(obs), -clip, clip)
             obs_td, _, _, extras = env.step(actions)
             obs = obs_td["policy"]
@@ -130,6 +137,8 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                             for i, name in enumerate(TERMINATION_CAUSES) if (cause == i).any()}}
     if riser_x is not None:
         cell.update(step_outcomes(success, fell, max_advance, max_rise, last_rise, height_m))
+        cell.update(approach_outcomes(success, max_retreat, spawn_distance,
+                                      config.task.spawn_distance_to_step_m))
     else:
         cell.update(rates_by_kind(trial_kinds, success, fell))
     return cell
@@ -144,6 +153,26 @@ def rates_by_kind(kinds, success, fell) -> dict:
     return {"success_by_kind": {k: float(np.asarray(success)[kinds == k].mean()) for k in names},
             "fall_by_kind": {k: float(np.asarray(fell)[kinds == k].mean()) for k in names},
             "trials_by_kind": {k: int((kinds == k).sum()) for k in names}}
+
+
+def approach_outcomes(success, max_retreat_m, spawn_distance_m, spawn_range_m,
+                      backed_off_m: float = 0.3) -> dict:
+    """How a step cell's trials approach the riser: the share whose base backed off by more than
+    ``backed_off_m`` from its farthest advance while still below the top (a run-up taken again),
+    the success rate of those, and the success rate of the near and far half of the spawn range
+    (``spawn_distance_m``: the spawn's distance before the riser, m). Rates of an empty group
+    are None."""
+    success = np.asarray(success)
+    backed = np.asarray(max_retreat_m) > backed_off_m
+    middle = 0.5 * (spawn_range_m[0] + spawn_range_m[1])
+    near = np.asarray(spawn_distance_m) < middle
+
+    def rate(mask):
+        return float(success[mask].mean()) if mask.any() else None
+
+    return {"backed_off_rate": float(backed.mean()), "backed_off_success_rate": rate(backed),
+            "near_spawn_success_rate": rate(near), "far_spawn_success_rate": rate(~near),
+            "spawn_split_m": float(middle)}
 
 
 def step_outcomes(success, fell, max_advance_m, max_rise_m, last_rise_m, height_m) -> dict:
@@ -247,14 +276,16 @@ def markdown_table(result: dict, name: str = "") -> str:
     if outcome_cells:
         lines += ["", "Where the step trials end (% of trials; `ascento_train.evaluate.step_outcomes`):", "",
                   "| step | stair mode | success | fell | on top, off the goal | tried, not up (one "
-                  "wheel up at most) | reached the riser | highest base rise p50 (cm) |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  "wheel up at most) | reached the riser | highest base rise p50 (cm) | backed off "
+                  "> 30 cm (their success) | success, near / far spawn |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for c in outcome_cells:
             lines.append(
                 f"| {round(c['height_m'] * 100)} cm | {'on' if c['stair_mode'] else 'off'} | "
                 f"{100 * c['success_rate']:.1f} | {100 * c['fall_rate']:.1f} | "
                 f"{100 * c['on_top_off_goal_rate']:.1f} | {100 * c['tried_not_up_rate']:.1f} | "
-                f"{100 * c['reached_riser_rate']:.1f} | {100 * c['max_base_rise_m_p50']:.1f} |")
+                f"{100 * c['reached_riser_rate']:.1f} | {100 * c['max_base_rise_m_p50']:.1f} | "
+                f"{approach_columns(c)} |")
     kind_cells = [c for c in result["cells"] if "success_by_kind" in c]
     if kind_cells:
         kinds = sorted({k for c in kind_cells for k in c["success_by_kind"]})
@@ -279,6 +310,17 @@ def markdown_table(result: dict, name: str = "") -> str:
             lines.append(f"| {where} | {'on' if c['stair_mode'] else 'off'} | {100 * c['fall_rate']:.1f} | "
                          + " | ".join(f"{100 * c['fall_causes'].get(n, 0.0):.1f}" for n in TERMINATION_CAUSES) + " |")
     return "\n".join(lines) + "\n"
+
+
+def approach_columns(cell: dict) -> str:
+    """The two approach columns of the step table; '-' for cells recorded before they existed."""
+    def pct(v):
+        return "-" if v is None else f"{100 * v:.1f}"
+
+    if "backed_off_rate" not in cell:
+        return "- | -"
+    return (f"{pct(cell['backed_off_rate'])} ({pct(cell['backed_off_success_rate'])}) | "
+            f"{pct(cell['near_spawn_success_rate'])} / {pct(cell['far_spawn_success_rate'])}")
 
 
 def write_png_bars(path: Path, groups: list[tuple[str, list[float]]], width=640, height=320) -> None:

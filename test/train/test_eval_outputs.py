@@ -6,8 +6,8 @@ import pytest
 
 from ascento_train.env import TERMINATION_CAUSES
 from ascento_train.curve import write_learning_curve
-from ascento_train.evaluate import (markdown_table, rates_by_kind, run_protocol, step_outcomes,
-                                     write_outputs)
+from ascento_train.evaluate import (approach_outcomes, markdown_table, rates_by_kind, run_protocol,
+                                     step_outcomes, write_outputs)
 from ascento_train.export import export_random_actor
 
 
@@ -29,6 +29,8 @@ def test_protocol_cells_and_outputs(tmp_path):
     table = (tmp_path / "eval.md").read_text()
     assert "| bool on |" in table and "| bool off |" in table and "14 cm" in table
     assert "| 14 cm | on |" in table and "tried, not up (one wheel up at most)" in table
+    assert all(0.0 <= c["backed_off_rate"] <= 1.0 and c["spawn_split_m"] == 0.65 for c in cells)
+    assert "backed off > 30 cm (their success)" in table
     assert "Falls by cause" in table and "| base contact | thigh contact | tilt |" in table
     assert (tmp_path / "eval.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -112,3 +114,15 @@ def test_other_terrains_cell_reports_every_kind_it_ran(tmp_path):
     for key, total in (("success_by_kind", "success_rate"), ("fall_by_kind", "fall_rate")):
         weighted = sum(cell[key][k] * n for k, n in cell["trials_by_kind"].items()) / cell["trials"]
         assert weighted == pytest.approx(cell[total])
+
+
+def test_approach_outcomes_count_run_ups_and_split_the_spawn_range():
+    success = np.array([True, False, True, False])
+    retreat = np.array([0.0, 0.8, 0.5, 0.1])  # trials 1 and 2 backed off for another run-up
+    spawn = np.array([0.4, 0.9, 0.95, 0.5])
+    got = approach_outcomes(success, retreat, spawn, (0.3, 1.0))
+    assert got["backed_off_rate"] == 0.5 and got["backed_off_success_rate"] == 0.5
+    assert got["near_spawn_success_rate"] == 0.5 and got["far_spawn_success_rate"] == 0.5
+    assert got["spawn_split_m"] == 0.65
+    none_backed = approach_outcomes(success, np.zeros(4), spawn, (0.3, 1.0))
+    assert none_backed["backed_off_rate"] == 0.0 and none_backed["backed_off_success_rate"] is None
