@@ -204,7 +204,7 @@ def format_verdict(verdict: Verdict, config: DemoConfig) -> str:
     reached = (f"REACHED the goal (within {config.reach_radius_m * 100:.0f} cm at "
                f"t={verdict.reached_at_s:.1f} s)" if verdict.reached else
                f"did NOT reach the goal (closest after the hold {closest}, needs "
-               f"{config.reach_radius_m:.2f} m)")
+               f"{config.reach_radius_m:.2f} m held for {config.settle_s:g} s)")
     fell = f"FELL at t={verdict.fell_at_s:.1f} s" if verdict.fell else "did not fall"
     return (f"demo result: {'SUCCESS' if verdict.success else 'FAILURE'}: {reached}; {fell}; "
             f"final distance {verdict.final_distance_m:.2f} m; ended: {verdict.finished_because}")

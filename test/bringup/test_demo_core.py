@@ -92,6 +92,20 @@ def test_monitor_reports_a_reached_goal_after_settling_and_ends_early():
     assert "SUCCESS" in format_verdict(verdict, core.config)
 
 
+def test_monitor_needs_the_goal_held_for_the_settle_time_and_says_so():
+    # Within reach only for the last 0.2 s of the sequence: closer than the radius, not reached.
+    core = monitor(hold_s=0.5, climb_s=1.0, reach_radius_m=0.2, settle_s=0.5)
+    for k in range(0, 200):
+        t = k * 0.02
+        core.observe(sample(t, 0.45 if t >= 1.3 else -0.6))
+        if core.finished_because:
+            break
+    verdict = core.verdict()
+    assert core.finished_because == "sequence complete" and not verdict.reached
+    assert verdict.min_distance_m < 0.2
+    assert "needs 0.20 m held for 0.5 s" in format_verdict(verdict, core.config)
+
+
 def test_monitor_detects_a_fall_by_tilt_and_by_height_above_the_terrain():
     core = monitor(hold_s=1.0, climb_s=5.0, end_on_fall=True, fall_linger_s=0.5)
     tipped = quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), np.array(1.2))
