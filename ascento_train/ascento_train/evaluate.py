@@ -32,6 +32,8 @@ PAPER_ASCENTO = {  # Table "Simulation Results for Step Climbing", Ascento rows,
     "bool on": [87.6, 82.3, 69.4, 31.4, 1.4, 97.7],
     "bool off": [23.2, 18.6, 9.6, 0.1, 0.0, 98.1],
 }
+# A step trial's base is "on top" once it has risen by this share of the step.
+ON_TOP_FRACTION = 0.7
 TRAINED_MAX_STEP_M = 0.22  # heights above this are marked * (higher than trained on, as in the paper)
 
 
@@ -78,7 +80,6 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                           compute_critic=False)
     # Spread trials evenly over the cell's tiles (levels of the one column).
     env.curriculum.levels[:] = np.arange(trials) % len(terrains)
-    trial_kinds = [terrains[level].kind for level in env.curriculum.levels]
     env.stair_mode_override = 1.0 if stair_mode else 0.0
     env.hold_first_s = hold_first_s if hold_first_s > 0.0 else None
     env.hold_keeps_stair_mode = hold_keeps_stair_mode
@@ -108,11 +109,11 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                 running = np.isnan(result)
                 last_rise = np.where(running, qpos[:, 2] - start_z, last_rise)
                 max_rise = np.where(running, np.maximum(max_rise, last_rise), max_rise)
-                max_advance = np.where(running, np.maximum(max_advance, qpos[:, 0] - riser_x),
-                                       max_advance)
-                below_top = running & (last_rise < 0.7 * height_m)
-                max_retreat = np.where(below_top, np.maximum(max_retreat, max_advance
-                                                             - (qpos[:, 0] - riser_x)), max_retreat)
+                advance = qpos[:, 0] - riser_x
+                max_advance = np.where(running, np.maximum(max_advance, advance), max_advance)
+                below_top = running & (last_rise < ON_TOP_FRACTION * height_m)
+                max_retreat = np.where(below_top, np.maximum(max_retreat, max_advance - advance),
+                                       max_retreat)
             actions = torch.clamp(policy(obs), -clip, clip)
             obs_td, _, _, extras = env.step(actions)
             obs = obs_td["policy"]
@@ -140,6 +141,8 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
         cell.update(approach_outcomes(success, max_retreat, spawn_distance,
                                       config.task.spawn_distance_to_step_m))
     else:
+        # The levels were set above and an evaluation env never moves them.
+        trial_kinds = [terrains[level].kind for level in env.curriculum.levels]
         cell.update(rates_by_kind(trial_kinds, success, fell))
     return cell
 
@@ -181,7 +184,7 @@ def step_outcomes(success, fell, max_advance_m, max_rise_m, last_rise_m, height_
     the goal); it did not get up, did not fall and its base had risen by more than a third of
     the step at some point (tried: one wheel up and the other not, or up and back down); and the
     median of the highest rise of the base, m."""
-    on_top = last_rise_m >= 0.7 * height_m
+    on_top = last_rise_m >= ON_TOP_FRACTION * height_m
     failed_standing = ~success & ~fell
     return {"reached_riser_rate": float((max_advance_m >= -0.25).mean()),
             "on_top_off_goal_rate": float((failed_standing & on_top).mean()),
