@@ -42,3 +42,31 @@ def test_observation_size_mismatch_refuses_resume(tmp_path):
         check_resume_compatible(checkpoint, env, tmp_path / "c.pt")
     assert main_config_check(["--ablation", "no_bool", "--num-envs", "4"]) == 0
     assert main_config_check(["--overlay", str(tmp_path / "missing.yaml")]) == 2
+
+
+def _shipped_overlays():
+    from ascento_core.paths import share_dir
+    return sorted(p for p in (share_dir("ascento_train") / "config").glob("*.yaml")
+                  if p.name != "train.yaml")
+
+
+@pytest.mark.parametrize("overlay", _shipped_overlays(), ids=lambda p: p.name)
+def test_every_shipped_overlay_loads_on_train_yaml(overlay):
+    # An overlay with a misspelt or renamed key would otherwise fail only when a run starts.
+    from ascento_train.config import load_train_config
+    load_train_config(overlays=[overlay])
+
+
+def test_shipped_actors_record_a_config_that_still_loads():
+    # The evaluation rebuilds a shipped actor's training config from its metadata record.
+    import json
+    from ascento_core.config import load_config
+    from ascento_core.paths import models_dir
+    from ascento_train.config import TrainConfig
+
+    metadata_files = sorted((models_dir() / "actors").glob("*/metadata.json"))
+    assert metadata_files
+    for path in metadata_files:
+        recorded = json.loads(path.read_text())["training"]["config"]
+        config = load_config(TrainConfig, recorded, source=str(path))
+        assert config.to_dict() == recorded, path
