@@ -98,6 +98,7 @@ class TableRow:
     x_m: float
     z_m: float
     pitch_deg: float
+    yaw_deg: float
     state: str
     distance_m: float
 
@@ -166,7 +167,7 @@ class DemoMonitorCore:
         row = None
         if t + TIME_TOLERANCE_S >= self._next_row_s:
             row = TableRow(t, phase, float(position[0]), float(position[2]), math.degrees(pitch),
-                           self.policy_state, distance)
+                           math.degrees(float(yaw)), self.policy_state, distance)
             self.rows.append(row)
             while self._next_row_s <= t + TIME_TOLERANCE_S:
                 self._next_row_s += c.table_period_s
@@ -189,13 +190,13 @@ class DemoMonitorCore:
                        fell_at_s=self.fell_at_s, reached_at_s=self.reached_at_s)
 
 
-TABLE_HEADER = (f"{'t s':>5} {'phase':<5} {'x m':>7} {'z m':>6} {'pitch deg':>9} "
+TABLE_HEADER = (f"{'t s':>5} {'phase':<5} {'x m':>7} {'z m':>6} {'pitch deg':>9} {'yaw deg':>7} "
                 f"{'policy state':<14} {'to goal m':>9}")
 
 
 def format_row(row: TableRow) -> str:
     return (f"{row.t_s:5.1f} {row.phase:<5} {row.x_m:7.3f} {row.z_m:6.3f} {row.pitch_deg:9.1f} "
-            f"{row.state:<14} {row.distance_m:9.3f}")
+            f"{row.yaw_deg:7.1f} {row.state:<14} {row.distance_m:9.3f}")
 
 
 def format_verdict(verdict: Verdict, config: DemoConfig) -> str:

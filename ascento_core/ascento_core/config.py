@@ -38,6 +38,10 @@ def non_negative(x):
     return None if x >= 0 else "must be >= 0"
 
 
+def non_positive(x):
+    return None if x <= 0 else "must be <= 0"
+
+
 def one_of(*choices):
     return lambda x: None if x in choices else f"must be one of {list(choices)}"
 

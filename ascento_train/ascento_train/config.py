@@ -8,8 +8,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from ascento_core.config import (ConfigError, field, in_range, load_config, non_negative, one_of,
-                                 positive)
+from ascento_core.config import (ConfigError, field, in_range, load_config, non_negative,
+                                 non_positive, one_of, positive)
 from ascento_core.config import deep_merge
 from ascento_core.paths import config_file
 
@@ -142,6 +142,14 @@ class RewardConfig:
     joint_velocity: float = field(-1e-4, "shaping: -|qd legs|^2 (rad/s)^2")
     torque: float = field(-1e-4, "shaping: -|tau|^2 (Nm)^2")
     wheel_speed: float = field(-1e-4, "shaping: -|wheel speed|^2 (rad/s)^2")
+    # Beyond the paper. Without these, every actor up to ascento_stairs_v9 learned to spin in
+    # place at ~14 rad/s, holding or driving: nothing in rewards #1-#4 costs a yaw rate, and
+    # the heading error observation earned nothing near the goal (docs/training.md).
+    yaw_rate: float = field(0.0, "shaping: -(base yaw rate)^2, (rad/s)^2 (0 = off)",
+                            non_positive)
+    heading_near_goal: float = field(0.0, "shaping: -|goal heading - base yaw| (rad) while "
+                                     "within near_goal_m of the goal: the heading error "
+                                     "observation's meaning (0 = off)", non_negative)
     termination: float = field(-10.0, "one-off on a fall (not on a time-out)")
     wheel_air_time: float = field(0.0, "shaping: legged_gym's feet air time for the wheels, "
                                   "coefficient per second of air time beyond the threshold, "

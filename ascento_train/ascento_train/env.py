@@ -219,6 +219,8 @@ class AscentoStairEnv:
         self.friction = np.ones(n)
         self.full_episode = np.ones(n, dtype=bool)
         self.episode_sums: dict[str, np.ndarray] = {}
+        # Diagnostic, not a reward: sum of |base yaw rate| (rad/s) over the episode's steps.
+        self.episode_yaw_rate_abs_sum = np.zeros(n)
         self.hold_position = np.zeros(n, dtype=bool)
         # Hold-then-go episodes: the step count at which the pending goal and stair mode take
         # over (0 = none), and each episode's length in steps (T after the go).
@@ -281,6 +283,7 @@ class AscentoStairEnv:
         self.prev_joint_pos[env_ids] = joint_q
         self.prev_joint_vel[env_ids] = 0.0
         self.step_count[env_ids] = 0
+        self.episode_yaw_rate_abs_sum[env_ids] = 0.0
         self.full_episode[env_ids] = True
         self.push_timer_s[env_ids] = rng.uniform(0.5, 1.0, size=k) * rz.push_interval_s
         self.wheel_force_history[env_ids] = 0.0
@@ -390,6 +393,7 @@ class AscentoStairEnv:
         state = self._read_state()
         bad = state["bad"]
         rew, terms = self._rewards(state, clipped)
+        self.episode_yaw_rate_abs_sum += np.abs(state["gyro"][:, 2])
         self.last_action = clipped
         self.prev_joint_pos = state["joint_pos"]
         self.prev_joint_vel = state["joint_vel"]
@@ -479,6 +483,12 @@ class AscentoStairEnv:
             "torque": R.squared_norm(s["torque"], rc.torque, dt),
             "wheel_speed": R.squared_norm(s["joint_vel"][:, ~self.pos_mask], rc.wheel_speed, dt),
         }
+        if rc.yaw_rate != 0.0:
+            terms["yaw_rate"] = R.squared_norm(s["gyro"][:, 2:3], rc.yaw_rate, dt)
+        if rc.heading_near_goal > 0.0:
+            terms["heading_near_goal"] = R.heading_near_goal(
+                wrap_angle(self.goal_yaw - s["yaw"]), distance, rc.near_goal_m,
+                rc.heading_near_goal, dt)
         if rc.position_precise > 0.0:
             terms["position_precise"] = R.position_precise(
                 distance, time_s, task.episode_length_s, task.reward_window_s,
@@ -543,6 +553,8 @@ class AscentoStairEnv:
             "cause": np.where(fell, np.where(s["bad"][ids], PHYSICS_RESET_CAUSE,
                                              self.termination_cause[ids]), -1),
             "length_s": self.step_count[ids] * self.dt,
+            "yaw_rate_abs_mean_rad_s": (self.episode_yaw_rate_abs_sum[ids]
+                                        / np.maximum(self.step_count[ids], 1)),
             "sums": {k: v[ids].copy() for k, v in self.episode_sums.items()},
         }
         return extras

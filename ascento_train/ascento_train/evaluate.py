@@ -69,6 +69,11 @@ def cell_terrains(config, terrain: str, height_m: float | None, seed: int):
     return terrains, [False] * len(terrains)
 
 
+# A trial whose mean |yaw rate| is above this turned more than two full turns in its 6 s: not a
+# goal-directed turn. Every actor up to v9 spun in place at ~14 rad/s (docs/training.md).
+SPINNING_YAW_RATE_RAD_S = 2.0
+
+
 def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None,
                   stair_mode: bool, trials: int, seed: int, hold_first_s: float = 0.0,
                   hold_keeps_stair_mode: bool = False) -> dict:
@@ -88,6 +93,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
     result = np.full(trials, np.nan)
     fell = np.zeros(trials, dtype=bool)
     cause = np.full(trials, -1)
+    yaw_rate = np.full(trials, np.nan)
     clip = contract.action_clip
     # Where step trials fail (docs/training.md): the base's farthest advance past the riser, its
     # highest rise, and its height on the last state of the trial (the state before the step
@@ -124,6 +130,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                 result[ids[first]] = episodes["final_distance"][first]
                 fell[ids[first]] = episodes["fell"][first]
                 cause[ids[first]] = episodes["cause"][first]
+                yaw_rate[ids[first]] = episodes["yaw_rate_abs_mean_rad_s"][first]
                 env.active_envs = np.isnan(result)
             if not np.isnan(result).any():
                 break
@@ -135,7 +142,9 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             "wall_s": round(time.monotonic() - t0, 2), "hold_first_s": float(hold_first_s),
             "hold_keeps_stair_mode": bool(hold_keeps_stair_mode),
             "fall_causes": {name: float((cause == i).mean())
-                            for i, name in enumerate(TERMINATION_CAUSES) if (cause == i).any()}}
+                            for i, name in enumerate(TERMINATION_CAUSES) if (cause == i).any()},
+            "yaw_rate_abs_p50_rad_s": float(np.nanmedian(yaw_rate)),
+            "spinning_rate": float((yaw_rate > SPINNING_YAW_RATE_RAD_S).mean())}
     if riser_x is not None:
         cell.update(step_outcomes(success, fell, max_advance, max_rise, last_rise, height_m))
         cell.update(approach_outcomes(success, max_retreat, spawn_distance,
@@ -312,6 +321,16 @@ def markdown_table(result: dict, name: str = "") -> str:
             where = "other terrains" if c["height_m"] is None else f"{round(c['height_m'] * 100)} cm"
             lines.append(f"| {where} | {'on' if c['stair_mode'] else 'off'} | {100 * c['fall_rate']:.1f} | "
                          + " | ".join(f"{100 * c['fall_causes'].get(n, 0.0):.1f}" for n in TERMINATION_CAUSES) + " |")
+    spin_cells = [c for c in result["cells"] if "spinning_rate" in c]
+    if spin_cells:
+        lines += ["", "Turning in place (per trial: mean |base yaw rate| over the trial; spinning = "
+                  f"above {SPINNING_YAW_RATE_RAD_S:g} rad/s, more than two turns in 6 s):", "",
+                  "| cell | stair mode | mean yaw rate p50 (rad/s) | spinning (% of trials) |",
+                  "|---|---|---|---|"]
+        for c in spin_cells:
+            where = "other terrains" if c["height_m"] is None else f"{round(c['height_m'] * 100)} cm"
+            lines.append(f"| {where} | {'on' if c['stair_mode'] else 'off'} | "
+                         f"{c['yaw_rate_abs_p50_rad_s']:.2f} | {100 * c['spinning_rate']:.1f} |")
     return "\n".join(lines) + "\n"
 
 

@@ -50,6 +50,12 @@ def face_goal(heading_to_goal_error_rad, distance_m, near_goal_m, coeff, dt):
     return np.where(distance_m > near_goal_m, -coeff * dt * np.abs(heading_to_goal_error_rad), 0.0)
 
 
+def heading_near_goal(heading_error_rad, distance_m, near_goal_m, coeff, dt):
+    """-|goal heading - yaw| within ``near_goal`` of the goal (where #4 stops facing the goal):
+    what the heading error observation means, and a cost of spinning at the goal."""
+    return np.where(distance_m <= near_goal_m, -coeff * dt * np.abs(heading_error_rad), 0.0)
+
+
 def squared_norm(x, coeff, dt):
     """Shaping: coeff * |x|^2 per second (coeff < 0 is a penalty)."""
     return coeff * dt * np.sum(np.square(x), axis=-1)

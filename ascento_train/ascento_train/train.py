@@ -106,11 +106,14 @@ class RunStats:
         self.sums: dict[str, list[float]] = {}
         self.falls = []
         self.lengths = []
+        self.yaw_rates = []
         self.causes: list[list[int]] = [[] for _ in range(num_columns)]  # -1 = no fall
 
     def add(self, episodes: dict) -> None:
         self.lengths.extend(episodes["length_s"].tolist())
         del self.lengths[:-self.window * 4]
+        self.yaw_rates.extend(episodes["yaw_rate_abs_mean_rad_s"].tolist())
+        del self.yaw_rates[:-self.window * 4]
         full = episodes["full"]
         for column, ok in zip(episodes["column"][full], episodes["success"][full]):
             lst = self.success[int(column)]
@@ -225,17 +228,26 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
     columns = config.terrain.columns
     stairs_columns = [i for i, c in enumerate(columns) if c in config.terrain.stairs_kinds]
     csv_path = run_dir / "progress.csv"
+    names = [f"success_{i}_{c}" for i, c in enumerate(columns)] + \
+            [f"level_{i}_{c}" for i, c in enumerate(columns)]
+    header = ["iteration", "env_steps", "wall_time_s", "mean_reward_per_step",
+              "episode_position_sum", "fall_fraction", "episode_length_s", "pos_bias_active",
+              "action_std", "value_loss", "surrogate_loss", "learning_rate", "collect_s",
+              "learn_s", *names, "yaw_rate_abs_mean_rad_s"]
+    if csv_path.exists():
+        with open(csv_path, newline="") as f:
+            old_header = next(csv.reader(f), None)
+        if old_header != header:
+            # A run dir logged by another version: its rows keep their own header.
+            kept = csv_path.with_name(f"progress.before_iteration_{state['iteration']}.csv")
+            csv_path.rename(kept)
+            print(f"[train] {csv_path} had other columns: kept as {kept}, new log started",
+                  flush=True)
     new_csv = not csv_path.exists()
     csv_file = open(csv_path, "a", newline="")
     writer = csv.writer(csv_file)
-    names = [f"success_{i}_{c}" for i, c in enumerate(columns)] + \
-            [f"level_{i}_{c}" for i, c in enumerate(columns)]
     if new_csv:
-        writer.writerow(["iteration", "env_steps", "wall_time_s", "mean_reward_per_step",
-                         "episode_position_sum", "fall_fraction", "episode_length_s",
-                         "pos_bias_active",
-                         "action_std", "value_loss", "surrogate_loss", "learning_rate",
-                         "collect_s", "learn_s", *names])
+        writer.writerow(header)
     try:
         from torch.utils.tensorboard import SummaryWriter
         tb = SummaryWriter(str(run_dir / "tb"))
@@ -288,12 +300,13 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
             pos_sum = float(np.mean(stats.sums.get("position", [0.0]) or [0.0]))
             falls = float(np.mean(stats.falls)) if stats.falls else float("nan")
             length_s = float(np.mean(stats.lengths)) if stats.lengths else float("nan")
+            yaw_rate = float(np.mean(stats.yaw_rates)) if stats.yaw_rates else float("nan")
             std = float(effective_action_std(alg, config).mean())
             row = [state["iteration"], state["env_steps"], round(state["wall_time_s"], 2),
                    rewards_sum / config.ppo.num_steps_per_env, pos_sum, falls, length_s,
                    int(env.pos_bias_switch.active), std, losses.get("value", losses.get("value_function", float("nan"))),
                    losses.get("surrogate", float("nan")), alg.learning_rate, round(collect_s, 3),
-                   round(learn_s, 3), *success, *levels]
+                   round(learn_s, 3), *success, *levels, yaw_rate]
             writer.writerow(row)
             csv_file.flush()
             stairs_causes = stats.fall_causes(stairs_columns)
@@ -303,6 +316,7 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
                 tb.add_scalar("train/mean_reward_per_step", row[3], state["env_steps"])
                 tb.add_scalar("train/episode_position_sum", pos_sum, state["env_steps"])
                 tb.add_scalar("train/fall_fraction", falls, state["env_steps"])
+                tb.add_scalar("train/yaw_rate_abs_mean_rad_s", yaw_rate, state["env_steps"])
                 for c, (s_, l_) in enumerate(zip(success, levels)):
                     tb.add_scalar(f"success/{c}_{columns[c]}", s_, state["env_steps"])
                     tb.add_scalar(f"level/{c}_{columns[c]}", l_, state["env_steps"])
@@ -314,7 +328,8 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
                 eta = (stop_at - state["iteration"]) * (collect_s + learn_s)
                 print(f"[{bar}] it {state['iteration']}/{stop_at} steps {state['env_steps']:.3g} "
                       f"rew {row[3]:+.3f} pos#1 {pos_sum:.2f} fall {falls:.2f} len {length_s:.1f}s "
-                      f"std {std:.2f} #2 {'on' if env.pos_bias_switch.active else 'off'} "
+                      f"std {std:.2f} spin {yaw_rate:.1f}rad/s "
+                      f"#2 {'on' if env.pos_bias_switch.active else 'off'} "
                       f"{collect_s:.1f}+{learn_s:.1f}s eta {eta / 60:.0f}m | {cols}"
                       + (" | stairs falls " + " ".join(
                           f"{CAUSE_LABELS[n]} {100 * v:.0f}%" for n, v in stairs_causes.items()

@@ -37,7 +37,7 @@ def test_demo_runs_its_whole_sequence_and_prints_the_table(untrained_actor):
                   "--set", "demo.end_on_fall=false")
     out = run.stdout + run.stderr
     lines = out.splitlines()
-    assert any(re.match(r"\[demo\] +t s phase +x m +z m pitch deg policy state +to goal m", line)
+    assert any(re.match(r"\[demo\] +t s phase +x m +z m pitch deg +yaw deg policy state +to goal m", line)
                for line in lines), out
     rows = [line.split()[1:] for line in lines
             if re.match(r"\[demo\] +\d+\.\d (hold|climb|done) ", line)]
@@ -47,7 +47,7 @@ def test_demo_runs_its_whole_sequence_and_prints_the_table(untrained_actor):
     assert [r[1] for r in rows] == ["hold"] * 2 + ["climb"] * 4 + ["done"], out
     assert "sim/reset (respawn upright)" in out and "policy/start: STAND_UP" in out
     # the policy ran: its states reach the table
-    assert {r[5] for r in rows} & {"RUNNING", "DAMPING", "STAND_UP"}, out
+    assert {r[6] for r in rows} & {"RUNNING", "DAMPING", "STAND_UP"}, out
     assert "stair mode on" in out
     result = [line for line in lines if "demo result:" in line]
     assert len(result) == 1 and "ended: sequence complete" in result[0], out

@@ -64,9 +64,23 @@ def test_shipped_actors_record_a_config_that_still_loads():
     from ascento_core.paths import models_dir
     from ascento_train.config import TrainConfig
 
+    def flat(tree, prefix=""):
+        out = {}
+        for key, value in tree.items():
+            if isinstance(value, dict):
+                out.update(flat(value, f"{prefix}{key}."))
+            else:
+                out[f"{prefix}{key}"] = value
+        return out
+
+    defaults = flat(TrainConfig().to_dict())
     metadata_files = sorted((models_dir() / "actors").glob("*/metadata.json"))
     assert metadata_files
     for path in metadata_files:
-        recorded = json.loads(path.read_text())["training"]["config"]
-        config = load_config(TrainConfig, recorded, source=str(path))
-        assert config.to_dict() == recorded, path
+        recorded = flat(json.loads(path.read_text())["training"]["config"])
+        loaded = flat(load_config(TrainConfig, json.loads(path.read_text())["training"]["config"],
+                                  source=str(path)).to_dict())
+        assert {k: loaded[k] for k in recorded} == recorded, path
+        # Keys added after the actor was trained take their schema default (what it trained with).
+        assert {k: loaded[k] for k in loaded.keys() - recorded.keys()} == \
+            {k: defaults[k] for k in loaded.keys() - recorded.keys()}, path

@@ -32,6 +32,9 @@ def test_protocol_cells_and_outputs(tmp_path):
     assert all(0.0 <= c["backed_off_rate"] <= 1.0 and c["spawn_split_m"] == 0.65 for c in cells)
     assert "backed off > 30 cm (their success)" in table
     assert "Falls by cause" in table and "| base contact | thigh contact | tilt |" in table
+    assert all(c["yaw_rate_abs_p50_rad_s"] >= 0.0 and 0.0 <= c["spinning_rate"] <= 1.0
+               for c in cells)
+    assert "Turning in place" in table and "| 14 cm | on |" in table.split("Turning in place")[1]
     assert (tmp_path / "eval.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -120,3 +120,32 @@ def test_env_pays_position_precise_only_when_configured_and_in_the_window():
     for _ in range(10):  # 0.2 s: far before the last 2 s of the episode
         env.step(torch.zeros(env.num_envs, 6))
     assert (env.episode_sums["position_precise"] == 0.0).all()
+
+
+def test_heading_near_goal_only_within_the_near_goal_distance():
+    error = np.array([0.5, -0.5, 1.0, 0.0])
+    distance = np.array([0.2, 0.5, 0.8, 0.1])
+    got = R.heading_near_goal(error, distance, 0.5, 0.1, DT)
+    np.testing.assert_allclose(got, [-0.1 * DT * 0.5, -0.1 * DT * 0.5, 0.0, 0.0])
+
+
+def test_yaw_rate_penalty_makes_spinning_cost_more_than_the_position_reward_earns():
+    # The actors up to v9 spun at ~14 rad/s; at train.yaml's coefficient a whole 6 s episode of
+    # that costs more than reward #1's best episode sum (10), a 1 rad/s turn almost nothing.
+    from ascento_train.config import load_train_config
+    from ascento_train.env import AscentoStairEnv  # noqa: F401  (the env computes it so)
+
+    coeff = load_train_config().rewards.yaw_rate
+    assert coeff < 0
+    steps = int(6.0 / DT)
+    spin = steps * R.squared_norm(np.array([[14.0]]), coeff, DT)[0]
+    turn = steps * R.squared_norm(np.array([[1.0]]), coeff, DT)[0]
+    assert spin < -10.0 and turn > -0.1
+
+
+def test_a_positive_yaw_rate_coefficient_fails_naming_the_key():
+    from ascento_core.config import ConfigError
+    from ascento_train.config import load_train_config
+
+    with pytest.raises(ConfigError, match="rewards.yaw_rate"):
+        load_train_config(overrides={"rewards": {"yaw_rate": 0.01}})

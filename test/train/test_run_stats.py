@@ -11,7 +11,8 @@ def episodes(columns, causes, full=None):
     causes = np.array(causes)
     return {"length_s": np.full(n, 6.0), "full": np.ones(n, bool) if full is None else np.array(full),
             "column": np.array(columns), "success": causes < 0, "fell": causes >= 0,
-            "cause": causes, "sums": {"position": np.zeros(n)}}
+            "cause": causes, "sums": {"position": np.zeros(n)},
+            "yaw_rate_abs_mean_rad_s": np.zeros(n)}
 
 
 def test_fall_causes_are_shares_of_the_columns_episodes():

@@ -21,6 +21,7 @@ def test_short_training_run_exports_and_resumes(tmp_path):
     assert body["iter"] == 2 and body["critic_size"] == 226
     rows = (tmp_path / "run" / "progress.csv").read_text().strip().splitlines()
     assert len(rows) == 3 and rows[0].startswith("iteration,env_steps,wall_time_s")
+    assert rows[0].endswith(",yaw_rate_abs_mean_rad_s")
     # A killed run resumes from its last checkpoint and continues counting.
     resumed = train(small_config(run={"max_iterations": 3}), tmp_path / "run", resume=checkpoint,
                     quiet=False)  # the console line too
@@ -60,3 +61,32 @@ def test_min_action_std_bounds_the_sampling_std_of_every_action():
     actions = torch.stack([alg.act(obs) for _ in range(400)])  # (400, envs, 6)
     spread = (actions - actions.mean(0)).reshape(-1, 6).std(0).numpy()
     np.testing.assert_allclose(spread, [0.2, 0.5, 0.2, 0.2, 0.3, 0.2], rtol=0.1)
+
+
+def test_a_run_dir_logged_with_other_columns_keeps_its_rows_and_starts_a_new_log(tmp_path):
+    run = tmp_path / "run"
+    train(small_config(), run, quiet=True)
+    checkpoint = run / "checkpoint.pt"
+    progress = run / "progress.csv"
+    old = progress.read_text().splitlines()
+    # As an older version wrote it: without the last column.
+    progress.write_text("\n".join(",".join(r.split(",")[:-1]) for r in old) + "\n")
+    train(small_config(run={"max_iterations": 3}), run, resume=checkpoint, quiet=True)
+    kept = run / "progress.before_iteration_2.csv"
+    assert kept.read_text().splitlines()[0] == ",".join(old[0].split(",")[:-1])
+    rows = progress.read_text().strip().splitlines()
+    assert rows[0] == old[0] and len(rows) == 2 and rows[1].startswith("3,")
+
+
+def test_episode_yaw_rate_diagnostic_is_the_mean_absolute_base_yaw_rate():
+    env = AscentoStairEnv(small_config())
+    env.reset()
+    seen = np.zeros(env.num_envs)
+    steps = 0
+    for _ in range(5):
+        env.step(torch.zeros(env.num_envs, 6))
+        steps += 1
+        seen += np.abs(env.physics.qvel[:, 5])
+    assert (env.step_count == steps).all()  # no env ended: the sums are whole episodes so far
+    np.testing.assert_allclose(env.episode_yaw_rate_abs_sum, seen, rtol=1e-9, atol=1e-12)
+    assert seen.max() > 0.0
