@@ -22,11 +22,12 @@ def read_progress(path: Path) -> tuple[list[str], np.ndarray]:
 
 def write_learning_curve(progress_csv: Path, out_dir: Path, every: int = 10) -> dict:
     """``training_curve.csv`` (every N-th iteration: steps, wall time, success and level per
-    column, fall fraction) and ``training_curve.png`` (success per column vs env steps)."""
+    column, fall fraction, mean |yaw rate| where logged) and ``training_curve.png`` (success per column vs env steps)."""
     header, data = read_progress(progress_csv)
     keep = [i for i, h in enumerate(header) if h in ("iteration", "env_steps", "wall_time_s",
                                                      "mean_reward_per_step", "fall_fraction",
-                                                     "episode_length_s", "pos_bias_active")
+                                                     "episode_length_s", "pos_bias_active",
+                                                     "yaw_rate_abs_mean_rad_s")
             or h.startswith("success_") or h.startswith("level_")]
     rows = data[::every]
     if len(data) and (len(data) - 1) % every:

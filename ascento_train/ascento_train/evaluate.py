@@ -276,7 +276,10 @@ def markdown_table(result: dict, name: str = "") -> str:
         row.append("-" if other is None else f"{100 * other['success_rate']:.1f}")
         lines.append("| " + " | ".join(row) + " |")
     for label, values in PAPER_ASCENTO.items():
-        lines.append(f"| paper, {label} | " + " | ".join(f"{v:.1f}" for v in values) + " |")
+        # The paper's columns for the heights this table has (a --heights subset), then other.
+        paper = {round(h, 3): v for h, v in zip(STEP_HEIGHTS_M, values[:-1])}
+        row = [f"{paper[round(h, 3)]:.1f}" if round(h, 3) in paper else "-" for h in heights]
+        lines.append(f"| paper, {label} | " + " | ".join(row + [f"{values[-1]:.1f}"]) + " |")
     trials = result["trials"]
     lines.append("")
     lines.append(f"Success rate in %, {trials} trials per cell, success = base within "

@@ -118,6 +118,21 @@ def stair_mode_note(config: dict) -> str:
     return "stair_mode = 1 on the stairs columns, 0 elsewhere"
 
 
+def actor_module_from_checkpoint(checkpoint: dict):
+    """The checkpoint's deterministic actor as a callable on (N, 27) observation tensors."""
+    from ascento_core.config import load_config
+    from ascento_train.config import TrainConfig
+    from ascento_train.env import actor_contract
+
+    config = load_config(TrainConfig, checkpoint["config"])
+    contract = actor_contract(config)
+    check_checkpoint_layout(checkpoint, contract)
+    actor = build_actor_model(contract.observation_size, contract.action_size,
+                              config.ppo.actor_hidden_dims, config.ppo.activation)
+    actor.load_state_dict(checkpoint["actor_state_dict"], strict=True)
+    return lambda observation: actor_mean(actor, observation)
+
+
 def export_checkpoint(checkpoint_path: Path, out_dir: Path, evaluation: dict | None = None) -> dict:
     from ascento_core.config import load_config
     from ascento_train.config import TrainConfig

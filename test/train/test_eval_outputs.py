@@ -47,6 +47,8 @@ def test_markdown_marks_heights_above_training_and_lists_the_paper():
     assert "| 14 cm | *26 cm | other terrains |" in table
     assert "| bool on | 50.0 | 50.0 | 100.0 |" in table
     assert "87.6" in table
+    # The paper's row has the table's columns: 14 and 26 cm, then other terrains.
+    assert "| paper, bool on | 87.6 | 31.4 | 97.7 |" in table
 
 
 def test_learning_curve_files(tmp_path):
