@@ -112,6 +112,7 @@ class Verdict:
     min_distance_m: float
     fell_at_s: float | None
     reached_at_s: float | None
+    policy_stopped_because: str | None = None
 
     @property
     def success(self) -> bool:
@@ -127,6 +128,7 @@ class DemoMonitorCore:
     terrain: Terrain
     rows: list[TableRow] = field(default_factory=list)
     policy_state: str = "?"
+    policy_stopped_because: str | None = None  # the policy's reason for DAMPING in the sequence
     finished_because: str | None = None
     fell_at_s: float | None = None
     reached_at_s: float | None = None
@@ -187,7 +189,8 @@ class DemoMonitorCore:
         return Verdict(reached=self.reached_at_s is not None, fell=self.fell_at_s is not None,
                        finished_because=self.finished_because or "not finished",
                        final_distance_m=self.last_distance_m, min_distance_m=self.min_distance_m,
-                       fell_at_s=self.fell_at_s, reached_at_s=self.reached_at_s)
+                       fell_at_s=self.fell_at_s, reached_at_s=self.reached_at_s,
+                       policy_stopped_because=self.policy_stopped_because)
 
 
 TABLE_HEADER = (f"{'t s':>5} {'phase':<5} {'x m':>7} {'z m':>6} {'pitch deg':>9} {'yaw deg':>7} "
@@ -207,5 +210,8 @@ def format_verdict(verdict: Verdict, config: DemoConfig) -> str:
                f"did NOT reach the goal (closest after the hold {closest}, needs "
                f"{config.reach_radius_m:.2f} m held for {config.settle_s:g} s)")
     fell = f"FELL at t={verdict.fell_at_s:.1f} s" if verdict.fell else "did not fall"
+    stopped = (f"; the policy stopped: {verdict.policy_stopped_because}"
+               if verdict.policy_stopped_because else "")
     return (f"demo result: {'SUCCESS' if verdict.success else 'FAILURE'}: {reached}; {fell}; "
-            f"final distance {verdict.final_distance_m:.2f} m; ended: {verdict.finished_because}")
+            f"final distance {verdict.final_distance_m:.2f} m; ended: {verdict.finished_because}"
+            f"{stopped}")

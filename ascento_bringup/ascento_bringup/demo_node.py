@@ -136,6 +136,9 @@ class DemoMonitorNode(GuardedCallbacks, Node):
     def on_state(self, msg: String) -> None:
         self.policy_state = msg.data.split(":", 1)[0].strip()
         self.core.policy_state = self.policy_state
+        if self.sequence.start_s is not None and self.policy_state == "DAMPING" \
+                and self.core.policy_stopped_because is None:
+            self.core.policy_stopped_because = msg.data.split(":", 1)[-1].strip()
         print(f"policy state: {msg.data}", flush=True)
 
     def on_terrain(self, msg: String) -> None:

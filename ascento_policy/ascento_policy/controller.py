@@ -13,7 +13,8 @@ import numpy as np
 
 from ascento_policy.actions import ActionDecoder
 from ascento_policy.observation import (ImuSample, JointSample, ObservationBuilder,
-                                        ObservationError, TeleopCommand, tilt_rad)
+                                        ObservationError, TeleopCommand, tilt_rad,
+                                        yaw_rate_rad_s)
 from ascento_policy.safety import SafetySupervisor, SensorHealth, State, TeleopPhase, Transition
 
 
@@ -113,7 +114,7 @@ class PolicyController:
         phase, stop_progress = safety.teleop(now_s, teleop_received_s)
         if stamp_s is None:
             stamp_s = joints.stamp_s if joints is not None else now_s
-        observation, input_fault, tilt = None, None, None
+        observation, input_fault, tilt, yaw_rate = None, None, None, None
         if imu is not None and joints is not None:
             # The observation of an inactive policy is the one of a fresh episode (no last action).
             last_action = self.last_action if safety.policy_active else \
@@ -124,13 +125,17 @@ class PolicyController:
                     imu, joints, self.effective_teleop(teleop, phase, stop_progress),
                     last_action, self.period_s)
                 tilt = tilt_rad(self.builder.last_projected_gravity)
+                # Both in the base frame (the IMU's mount rotation applied).
+                yaw_rate = yaw_rate_rad_s(self.builder.last_projected_gravity,
+                                          self.builder.base_angular_velocity(imu))
             except ObservationError as error:
                 input_fault = str(error)
             observation_s = time.perf_counter() - built
         else:
             observation_s = 0.0
         health = SensorHealth(imu.stamp_s if imu is not None else None,
-                              joints.stamp_s if joints is not None else None, input_fault, tilt)
+                              joints.stamp_s if joints is not None else None, input_fault, tilt,
+                              yaw_rate)
         was_active = safety.policy_active
         safety.check_inputs(now_s, health)
 

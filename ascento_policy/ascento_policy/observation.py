@@ -312,6 +312,16 @@ def projected_gravity_single(q) -> np.ndarray:
     return np.array([2.0 * (w * y - x * z), -2.0 * (w * x + y * z), 2.0 * (x * x + y * y) - 1.0])
 
 
+def yaw_rate_rad_s(projected_gravity: np.ndarray, angular_velocity_rad_s: np.ndarray) -> float:
+    """Angular velocity about up (world z): -(unit gravity . omega), both in one body frame
+    (gravity points down); equals omega_z when upright."""
+    g = np.asarray(projected_gravity, dtype=np.float64)
+    norm = float(np.linalg.norm(g))
+    if norm < 1e-12:
+        return float(angular_velocity_rad_s[2])
+    return float(-np.dot(g, np.asarray(angular_velocity_rad_s, dtype=np.float64)) / norm)
+
+
 def tilt_rad(projected_gravity: np.ndarray) -> float:
     """Angle between the base z axis and up, from the projected gravity (0 when upright)."""
     x, y, z = (float(v) for v in projected_gravity)  # plain floats: once per tick, 3 values

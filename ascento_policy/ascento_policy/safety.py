@@ -3,7 +3,7 @@
     DAMPING --policy/start--> STAND_UP --stand_up_time_s--> RUNNING
     DAMPING --policy/start (shadow mode)--> SHADOW
     any state --e-stop | stale IMU/joints | NaN/Inf | fall | inference error | policy/stop
-              | teleop lost + controlled stop done--> DAMPING
+              | teleop lost + controlled stop done | spinning (yaw rate watchdog)--> DAMPING
 
 The e-stop is latched: after it, policy/start is refused until policy/reset_estop, which itself
 is refused while the e-stop input still says stop. Every transition carries a reason and is kept
@@ -53,10 +53,12 @@ class SensorHealth:
     joints_stamp_s: float | None
     input_fault: str | None = None  # NaN/Inf or unusable input, described
     tilt_rad: float | None = None
+    yaw_rate_rad_s: float | None = None  # angular velocity about up (IMU), rad/s
 
 
 FAULT_KINDS = ("estop", "stale_imu", "stale_joints", "non_finite_input", "non_finite_output",
-               "fall", "inference_error", "teleop_lost", "start_refused", "joint_names_mismatch")
+               "fall", "inference_error", "teleop_lost", "start_refused", "joint_names_mismatch",
+               "spin")
 
 
 @dataclass
@@ -81,6 +83,7 @@ class SafetySupervisor:
         self.teleop_phase = TeleopPhase.ACTIVE
         # A fault no tick can clear (joint_states names differ from the contract): DAMPING for good.
         self.blocking_fault: str | None = None
+        self.spinning_since_s: float | None = None
 
     # -- helpers --------------------------------------------------------------------------------
     @property
@@ -176,11 +179,32 @@ class SafetySupervisor:
             if self.state == State.DAMPING:
                 return None
             return self._fault(now_s, *fault)
+        spin = self._spin_watchdog(now_s, health.yaw_rate_rad_s)
+        if spin is not None:
+            return spin
         if self.state == State.STAND_UP and \
                 now_s - self.entered_s >= self.settings.stand_up_time_s - 1e-9:
             return self._go(now_s, State.RUNNING,
                             f"stand-up complete after {now_s - self.entered_s:.2f} s")
         return None
+
+    def _spin_watchdog(self, now_s: float, yaw_rate_rad_s: float | None) -> Transition | None:
+        """A policy that turns faster than the limit for longer than allowed is stopped: a
+        spinning wheeled biped is a hazard to the people and cables around it."""
+        limit = self.settings.max_yaw_rate_rad_s
+        if limit <= 0.0 or self.state != State.RUNNING or yaw_rate_rad_s is None \
+                or abs(yaw_rate_rad_s) <= limit:
+            self.spinning_since_s = None
+            return None
+        if self.spinning_since_s is None:
+            self.spinning_since_s = now_s
+        duration = now_s - self.spinning_since_s
+        if duration < self.settings.max_yaw_rate_time_s - 1e-9:
+            return None
+        self.spinning_since_s = None
+        return self._fault(now_s, "spin", (
+            f"yaw rate {yaw_rate_rad_s:+.1f} rad/s beyond the limit {limit:g} rad/s for "
+            f"{duration:.2f} s (spinning)"))
 
     def inference_failed(self, now_s: float, reason: str) -> Transition | None:
         self.current_fault = reason

@@ -55,6 +55,13 @@ class SafetySettings:
         "contract's minimum over controlled_stop_time_s, then DAMPING)", check=positive)
     controlled_stop_time_s: float = field(
         1.5, "duration of the controlled stop before DAMPING", check=non_negative)
+    max_yaw_rate_rad_s: float = field(
+        8.0, "spin watchdog: |yaw rate| (IMU angular velocity about up) above this for "
+        "max_yaw_rate_time_s while RUNNING -> DAMPING (actors up to ascento_stairs_v9 spin at "
+        "~14 rad/s, docs/training.md); 0 = off", check=non_negative)
+    max_yaw_rate_time_s: float = field(
+        0.5, "spin watchdog: how long the yaw rate may stay above max_yaw_rate_rad_s",
+        check=positive)
 
     def validate(self):
         if self.teleop_stop_after_s <= self.teleop_hold_after_s:

@@ -22,3 +22,5 @@ policy:
     teleop_hold_after_s: 0.5
     teleop_stop_after_s: 2.0
     controlled_stop_time_s: 1.5
+    max_yaw_rate_rad_s: 8.0      # spin watchdog (0 = off); actors up to v9 spin at ~14 rad/s
+    max_yaw_rate_time_s: 0.5

@@ -52,6 +52,11 @@ class SpawnConfig:
     roll_rad: float = field(0.0, "spawn roll about the base x axis, rad", check=in_range(-1.5, 1.5))
     clearance_m: float = field(0.002, "gap between wheels and the terrain surface at spawn, m",
                                check=in_range(0.0, 0.5))
+    hold_until_active_command: bool = field(
+        True, "after each (re)spawn the base is held at the spawn pose, as a person or a stand "
+        "holds the robot, until the first command that is not damping arrives (the joints move "
+        "freely); false: a robot in damping falls over within ~1.5 s, which a start request "
+        "racing a fast lockstep sim then meets")
 
 
 @dataclass

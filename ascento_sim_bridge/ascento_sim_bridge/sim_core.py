@@ -208,6 +208,7 @@ class SimRobot:
         data.qpos[self._qpos_index] = self.robot.default_position_rad
         data.qvel[:] = 0.0
         self.watchdog.reset()
+        self.base_held = self._has_free_base and self.config.spawn.hold_until_active_command
         self._law_command: object = ()  # no command turned into a law yet
         damping = motor_law(None, self.robot)
         self._pending = collections.deque([damping] * self.latency_steps)
@@ -245,6 +246,8 @@ class SimRobot:
         """Accept an already validated command at the current sim time."""
         self.counters.count(command)
         self.watchdog.accept(command, self.time_s)
+        if self.base_held and not command.is_damping:
+            self.base_held = False  # released: the controller has taken over
 
     @property
     def in_damping(self) -> bool:
@@ -278,7 +281,15 @@ class SimRobot:
         if self._next_push_step is not None and self.step_count >= self._next_push_step:
             self._push()
         mujoco.mj_step(self.model, self.data)
+        if self.base_held:
+            self._hold_base()
         self.step_count += 1
+
+    def _hold_base(self) -> None:
+        data = self.data
+        data.qpos[0:3] = self.spawn_position_m
+        data.qpos[3:7] = self.spawn_orientation_wxyz
+        data.qvel[0:6] = 0.0
 
     def _push(self) -> None:
         speed = self._push_rng.uniform(0.0, self.config.pushes.max_speed_m_s)
@@ -387,6 +398,6 @@ class SimRobot:
 
     def status(self) -> dict:
         return {**self.counters.as_dict(), "in_damping": self.in_damping,
-                "episode": self.episode, "pushes": self.pushes,
+                "base_held": self.base_held, "episode": self.episode, "pushes": self.pushes,
                 "overspeed_samples": self.overspeed_samples,
                 "physics_instabilities": self.physics_instabilities, "sim_time_s": self.time_s}

@@ -106,6 +106,17 @@ def test_monitor_needs_the_goal_held_for_the_settle_time_and_says_so():
     assert "needs 0.20 m held for 0.5 s" in format_verdict(verdict, core.config)
 
 
+def test_verdict_names_the_policys_reason_for_stopping():
+    core = monitor(hold_s=0.5, climb_s=1.0)
+    core.observe(sample(0.0, -0.6))
+    core.policy_stopped_because = "yaw rate -13.3 rad/s beyond the limit 8 rad/s for 0.50 s (spinning)"
+    text = format_verdict(core.verdict(), core.config)
+    assert text.endswith("; the policy stopped: yaw rate -13.3 rad/s beyond the limit 8 rad/s "
+                         "for 0.50 s (spinning)")
+    assert "the policy stopped" not in format_verdict(monitor(hold_s=0.5).verdict(),
+                                                      core.config)
+
+
 def test_monitor_detects_a_fall_by_tilt_and_by_height_above_the_terrain():
     core = monitor(hold_s=1.0, climb_s=5.0, end_on_fall=True, fall_linger_s=0.5)
     tipped = quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), np.array(1.2))

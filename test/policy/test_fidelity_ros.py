@@ -170,6 +170,11 @@ def shipped_actors() -> list[Path]:
 GOAL_WORLD = np.array([1.5, 0.0])
 
 
+# Shipped actors that turn in place at ~14 rad/s (docs/training.md, "Known defect"): through the
+# stack the policy node's spin watchdog must stop them; every other actor must reach the goal.
+SPINNING_ACTORS = {"ascento_stairs_v7", "ascento_stairs_v8", "ascento_stairs_v9"}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("actor", shipped_actors() or [pytest.param(None, marks=pytest.mark.skip(
     reason="no trained actor ships under models/actors/ yet"))])
@@ -230,8 +235,13 @@ def test_trained_actor_reaches_its_goal_through_the_stack(actor):
         sim.run(executor, duration_s=6.5)
         assert final.get("odom", 0) > 100, f"ground truth samples received: {final}"
         distance = float(np.linalg.norm(final["xy"] - GOAL_WORLD))
-        assert policy.controller.safety.state.value == "RUNNING", \
-            [f"{t.time_s:.2f} s {t.text}" for t in policy.controller.safety.transitions]
+        transitions = [f"{t.time_s:.2f} s {t.text}" for t in policy.controller.safety.transitions]
+        if Path(actor).parent.name in SPINNING_ACTORS:
+            assert policy.controller.safety.state.value == "DAMPING", transitions
+            assert transitions[-1].endswith("(spinning)"), transitions
+            assert policy.controller.safety.counters.faults["spin"] == 1
+            return
+        assert policy.controller.safety.state.value == "RUNNING", transitions
         assert not policy._teleop.stair_mode, "stair mode was on over flat ground"
         assert distance < 0.2, f"ended {distance:.2f} m from the goal"
     finally:

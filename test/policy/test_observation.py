@@ -202,3 +202,16 @@ def test_a_fast_path_that_differs_from_training_refuses_to_construct(monkeypatch
     monkeypatch.setattr(observation, "projected_gravity_single", lambda q: np.array([0, 0, 1.0]))
     with pytest.raises(AssertionError, match="differs from the training definition"):
         builder()
+
+
+def test_yaw_rate_is_the_angular_velocity_about_up():
+    import math
+
+    from ascento_policy.observation import yaw_rate_rad_s
+
+    assert yaw_rate_rad_s(np.array([0.0, 0.0, -1.0]), np.array([0.3, -0.2, 2.0])) == 2.0
+    # Pitched by 30 deg (nose down): up is (-sin, 0, cos) in the body... gravity = (sin, 0, -cos).
+    a = math.radians(30)
+    gravity = np.array([math.sin(a), 0.0, -math.cos(a)])
+    omega = -gravity * 5.0  # a pure turn about world up at 5 rad/s, seen in the body frame
+    assert yaw_rate_rad_s(gravity * 9.81, omega) == pytest.approx(5.0)

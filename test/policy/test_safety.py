@@ -88,6 +88,37 @@ def test_fall():
     assert s.request_start(1.04)[0] is False  # still tilted
 
 
+def test_spin_watchdog_stops_a_policy_that_keeps_turning_fast():
+    s = running()
+    t = 1.0
+    for _ in range(25):  # above the limit from 1.02 s to 1.50 s (0.48 s): still allowed
+        t = round(t + PERIOD, 10)
+        s.check_inputs(t, fresh(t, yaw_rate_rad_s=-14.0))
+    assert s.state == State.RUNNING
+    t = round(t + PERIOD, 10)
+    s.check_inputs(t, fresh(t, yaw_rate_rad_s=-14.0))
+    assert s.state == State.DAMPING
+    assert s.transitions[-1].text == ("DAMPING: yaw rate -14.0 rad/s beyond the limit 8 rad/s "
+                                      "for 0.50 s (spinning)")
+    assert s.counters.faults["spin"] == 1
+    assert s.request_start(t)[0] is True  # not a latched fault: the operator may start again
+
+
+def test_spin_watchdog_forgives_short_turns_and_can_be_switched_off():
+    s = running()
+    t = 1.0
+    for k in range(100):  # 0.4 s above the limit, then one period below, repeated
+        t = round(t + PERIOD, 10)
+        s.check_inputs(t, fresh(t, yaw_rate_rad_s=12.0 if k % 21 < 20 else 1.0))
+    assert s.state == State.RUNNING and s.counters.faults["spin"] == 0
+    off = running(max_yaw_rate_rad_s=0.0)
+    t = 1.0
+    for _ in range(100):
+        t = round(t + PERIOD, 10)
+        off.check_inputs(t, fresh(t, yaw_rate_rad_s=30.0))
+    assert off.state == State.RUNNING
+
+
 def test_estop_latches_until_reset():
     s = running()
     s.set_estop(1.02, True)

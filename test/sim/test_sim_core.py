@@ -232,3 +232,25 @@ def test_config_file_defaults_match_the_schema_defaults():
     from ascento_sim_bridge.config import SimConfig
 
     assert dataclasses.asdict(load_sim_config()) == dataclasses.asdict(SimConfig())
+
+
+def test_the_spawn_holds_the_base_until_an_active_command_then_releases_it():
+    from ascento_core.math3d import projected_gravity as gravity_of
+
+    def tilt(sim):
+        return float(np.arccos(np.clip(-gravity_of(sim.ground_truth().orientation_wxyz)[2], -1, 1)))
+
+    sim = make_sim()
+    assert sim.base_held
+    spawn = sim.ground_truth().position_m.copy()
+    run(sim, 2.0)  # damping: the legs go limp, the base stays where a person holds it
+    assert sim.base_held and tilt(sim) < 1e-6
+    np.testing.assert_allclose(sim.ground_truth().position_m, spawn, atol=1e-9)
+    run(sim, 0.1, JointCommand.hold(sim.robot))
+    assert not sim.base_held and sim.status()["base_held"] is False
+    sim.reset()
+    assert sim.base_held  # every respawn is held again
+    # Without the hold a robot in damping falls over (what a start request used to meet).
+    free = make_sim(**{"spawn.hold_until_active_command": False})
+    run(free, 2.0)
+    assert not free.base_held and tilt(free) > 1.0
