@@ -8,7 +8,8 @@ checkpoint is not the actor to ship. With ``run.snapshot_every_iterations`` the 
 14 / 18 / 22 cm with stair mode on, "other terrains" with stair mode on, 500 trials each) and
 prints one row per snapshot. The best is the highest mean success over the step cells among the
 snapshots whose other-terrains success is at least ``--min-other`` (target 1 of the training
-issue: 95 %); a tie goes to the later iteration. ``--export-best DIR`` exports that one.
+issue: 95 %) and whose cells have at most ``--max-spinning`` (10 %) spinning trials (mean |yaw
+rate| above 2 rad/s: every actor up to v9 spins in place); a tie goes to the later iteration. ``--export-best DIR`` exports that one.
 """
 from __future__ import annotations
 
@@ -54,14 +55,20 @@ def summarize(iteration: int, path: Path, result: dict) -> dict:
             "step_falls": {f"{round(c['height_m'] * 100)}cm": c["fall_rate"] for c in steps},
             "step_mean": float(np.mean([c["success_rate"] for c in steps])) if steps else None,
             "other_terrains": other[0]["success_rate"] if other else None,
+            # The largest share of spinning trials over the cells (docs/training.md: actors up
+            # to v9 spin in place); None for results recorded before the metric.
+            "spinning": max((c["spinning_rate"] for c in result["cells"] if "spinning_rate" in c),
+                            default=None),
             "wall_s": round(sum(c["wall_s"] for c in result["cells"]), 1)}
 
 
-def pick_best(rows: list[dict], min_other: float) -> dict | None:
+def pick_best(rows: list[dict], min_other: float, max_spinning: float = 1.0) -> dict | None:
     """The row with the highest ``step_mean`` among those whose other-terrains success (when
-    measured) is at least ``min_other``; a tie goes to the later iteration."""
+    measured) is at least ``min_other`` and whose share of spinning trials (when measured) is
+    at most ``max_spinning``; a tie goes to the later iteration."""
     eligible = [r for r in rows if r["step_mean"] is not None
-                and (r["other_terrains"] is None or r["other_terrains"] >= min_other)]
+                and (r["other_terrains"] is None or r["other_terrains"] >= min_other)
+                and (r.get("spinning") is None or r["spinning"] <= max_spinning)]
     if not eligible:
         return None
     return max(eligible, key=lambda r: (r["step_mean"], r["iteration"]))
@@ -85,8 +92,9 @@ def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other
 def format_row(row: dict) -> str:
     steps = " ".join(f"{k} {100 * v:5.1f}%" for k, v in row["steps"].items())
     other = "" if row["other_terrains"] is None else f" | other {100 * row['other_terrains']:5.1f}%"
-    return (f"it {row['iteration']:6d} | {steps} | mean {100 * row['step_mean']:5.1f}%{other} "
-            f"| {row['wall_s']} s")
+    spin = "" if row.get("spinning") is None else f" | spinning {100 * row['spinning']:5.1f}%"
+    return (f"it {row['iteration']:6d} | {steps} | mean {100 * row['step_mean']:5.1f}%{other}"
+            f"{spin} | {row['wall_s']} s")
 
 
 def run(args) -> int:
@@ -106,17 +114,19 @@ def run(args) -> int:
         rows.append(summarize(iteration, path, result))
         if not args.json:
             print(format_row(rows[-1]), flush=True)
-    best = pick_best(rows, args.min_other)
+    best = pick_best(rows, args.min_other, args.max_spinning)
     if best is not None and args.export_best:
         export_checkpoint(Path(best["checkpoint"]), args.export_best)
     out = {"run_dir": str(args.run_dir), "trials": args.trials, "seed": args.seed,
            "hold_first_s": args.hold_first_s, "hold_keeps_stair_mode": args.hold_keeps_stair_mode,
-           "heights_m": list(heights), "min_other": args.min_other, "rows": rows, "best": best,
+           "heights_m": list(heights), "min_other": args.min_other,
+           "max_spinning": args.max_spinning, "rows": rows, "best": best,
            "exported_to": str(args.export_best) if best is not None and args.export_best else None}
     if args.json:
         print(json.dumps(out))
     elif best is None:
-        print(f"no snapshot has other terrains >= {100 * args.min_other:.0f} %")
+        print(f"no snapshot has other terrains >= {100 * args.min_other:.0f} % and at most "
+              f"{100 * args.max_spinning:.0f} % spinning trials per cell")
     else:
         print(f"best: iteration {best['iteration']} ({best['checkpoint']})"
               + (f", exported to {args.export_best}" if args.export_best else ""))
@@ -133,6 +143,9 @@ def add_parser(subparsers) -> None:
     add_protocol_arguments(parser, trials=500, heights_m=DEFAULT_HEIGHTS_M)
     parser.add_argument("--min-other", type=float, default=0.95,
                         help="least other-terrains success of an eligible snapshot")
+    parser.add_argument("--max-spinning", type=float, default=0.1,
+                        help="most share of spinning trials (mean |yaw rate| > 2 rad/s) in any "
+                        "cell of an eligible snapshot")
     parser.add_argument("--since", type=int, default=0, help="first iteration considered")
     parser.add_argument("--every", type=int, default=1, help="every N-th snapshot only")
     parser.add_argument("--export-best", type=Path, default=None,

@@ -23,6 +23,14 @@ def test_pick_best_takes_the_highest_step_mean_among_snapshots_good_on_other_ter
     assert pick_best(rows, 0.999) is None
 
 
+def test_pick_best_passes_over_snapshots_that_spin():
+    rows = [dict(row(100, 0.80, 0.97), spinning=1.0), dict(row(200, 0.40, 0.96), spinning=0.05),
+            dict(row(300, 0.45, 0.96), spinning=0.2)]
+    assert pick_best(rows, 0.95)["iteration"] == 100  # the default lets everything through
+    assert pick_best(rows, 0.95, max_spinning=0.1)["iteration"] == 200
+    assert pick_best(rows, 0.95, max_spinning=0.01) is None
+
+
 def test_pick_best_breaks_a_tie_towards_the_later_iteration_and_allows_unmeasured_other():
     assert pick_best([row(100, 0.5, None), row(200, 0.5, None)], 0.95)["iteration"] == 200
 
