@@ -44,7 +44,7 @@ rewards:
   joint_velocity: -1.0e-4
   torque: -1.0e-4
   wheel_speed: -1.0e-4
-  yaw_rate: -0.01           # beyond the paper: actors up to v9 spun in place at ~14 rad/s
+  yaw_rate: -0.05           # beyond the paper: actors up to v9 spun in place at ~14 rad/s
   heading_near_goal: 0.1    # beyond the paper: the goal heading within near_goal_m (as #4's 0.1)
   termination: -10.0
 randomization:

@@ -130,8 +130,10 @@ def test_heading_near_goal_only_within_the_near_goal_distance():
 
 
 def test_yaw_rate_penalty_makes_spinning_cost_more_than_the_position_reward_earns():
-    # The actors up to v9 spun at ~14 rad/s; at train.yaml's coefficient a whole 6 s episode of
-    # that costs more than reward #1's best episode sum (10), a 1 rad/s turn almost nothing.
+    # The actors up to v9 spun at ~14 rad/s, the first fine-tune still at ~2 rad/s; at
+    # train.yaml's coefficient a whole 6 s episode at 2 rad/s costs more than a tenth of reward
+    # #1's best episode sum (10), at 14 rad/s many times that sum, a half-second 2 rad/s turn
+    # (90 deg) almost nothing.
     from ascento_train.config import load_train_config
     from ascento_train.env import AscentoStairEnv  # noqa: F401  (the env computes it so)
 
@@ -139,8 +141,9 @@ def test_yaw_rate_penalty_makes_spinning_cost_more_than_the_position_reward_earn
     assert coeff < 0
     steps = int(6.0 / DT)
     spin = steps * R.squared_norm(np.array([[14.0]]), coeff, DT)[0]
-    turn = steps * R.squared_norm(np.array([[1.0]]), coeff, DT)[0]
-    assert spin < -10.0 and turn > -0.1
+    slow_spin = steps * R.squared_norm(np.array([[2.0]]), coeff, DT)[0]
+    turn = int(0.5 / DT) * R.squared_norm(np.array([[2.0]]), coeff, DT)[0]
+    assert spin < -50.0 and slow_spin < -1.0 and turn > -0.15
 
 
 def test_a_positive_yaw_rate_coefficient_fails_naming_the_key():
