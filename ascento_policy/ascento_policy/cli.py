@@ -59,6 +59,14 @@ def parse_overrides(items: list[str]) -> dict:
     return result
 
 
+def recorded_spinning_rate(evaluation) -> float | None:
+    """The largest share of spinning trials over the paper-protocol cells of an actor's
+    evaluation record (metadata.json), or None when it was recorded without the measurement."""
+    cells = evaluation.get("cells", []) if isinstance(evaluation, dict) else []
+    rates = [c["spinning_rate"] for c in cells if "spinning_rate" in c]
+    return max(rates) if rates else None
+
+
 def run_cli(argv: list[str]) -> int:
     ros_args = argv[argv.index("--ros-args"):] if "--ros-args" in argv else []
     own = argv[:argv.index("--ros-args")] if "--ros-args" in argv else argv
@@ -103,11 +111,22 @@ def run_args(args, ros_args: list[str]) -> int:
         except (ContractError, ModelMismatchError) as error:
             print(f"ascento policy: {error}", file=sys.stderr)
             return 1
+        spinning = recorded_spinning_rate(actor.contract.evaluation)
         print(json.dumps({"fingerprint": actor.fingerprint, "network": actor.network.kind,
                           "observation_size": actor.contract.observation_size,
                           "action_size": actor.contract.action_size,
                           "control_period_s": actor.contract.control_period_s,
-                          "warmup_ms": round(actor.warmup_ms, 2)}))
+                          "warmup_ms": round(actor.warmup_ms, 2),
+                          "spinning_rate_in_evaluation": spinning}))
+        if spinning is None:
+            print("ascento policy: warning: the actor's evaluation record has no spinning "
+                  "measurement (evaluated before 2026-12-18); the spin watchdog "
+                  f"(safety.max_yaw_rate_rad_s = {settings.safety.max_yaw_rate_rad_s:g}) "
+                  "is the guard", file=sys.stderr)
+        elif spinning > 0.1:
+            print(f"ascento policy: warning: in its evaluation {100 * spinning:.0f} % of the "
+                  "trials of a cell turned faster than 2 rad/s on average: this actor spins; "
+                  "do not run it on a robot", file=sys.stderr)
         return 0
     extra = []
     if args.sim_time:

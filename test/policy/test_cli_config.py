@@ -25,6 +25,29 @@ def test_check_accepts_a_valid_actor_and_prints_the_fingerprint(torchscript_acto
     assert report["observation_size"] == 27 and report["action_size"] == 6
 
 
+def test_recorded_spinning_rate_reads_the_evaluation_record():
+    from ascento_policy.cli import recorded_spinning_rate
+
+    assert recorded_spinning_rate({}) is None
+    assert recorded_spinning_rate({"cells": [{"success_rate": 0.9}]}) is None  # before 2026-12-18
+    assert recorded_spinning_rate({"cells": [{"spinning_rate": 0.02}, {"spinning_rate": 0.7},
+                                             {"success_rate": 1.0}]}) == 0.7
+
+
+def test_check_warns_about_an_actor_whose_evaluation_says_it_spins(torchscript_actor, tmp_path):
+    import shutil
+
+    folder = tmp_path / "spinner"
+    shutil.copytree(torchscript_actor.parent, folder)
+    metadata = json.loads((folder / "metadata.json").read_text())
+    metadata["evaluation"] = {"cells": [{"terrain": "other_terrains", "spinning_rate": 0.95}]}
+    (folder / "metadata.json").write_text(json.dumps(metadata))
+    done = check(folder / torchscript_actor.name)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout.strip().splitlines()[-1])["spinning_rate_in_evaluation"] == 0.95
+    assert "this actor spins; do not run it on a robot" in done.stderr
+
+
 def test_check_refuses_a_mismatched_actor_with_the_difference(tmp_path):
     done = check(write_actor(tmp_path, "onnx", small_mlp(inputs=26)))
     assert done.returncode == 1
