@@ -69,7 +69,6 @@ def _hold_rollout(checkpoint: dict, num_envs: int, steps: int, seed: int) -> tup
 def remove_wheel_spin(checkpoint: dict, num_envs: int = 64, steps: int = 200,
                       seed: int = 1) -> dict:
     """Returns a report; edits ``checkpoint`` in place."""
-    from ascento_train.env import AscentoStairEnv  # noqa: F401  (fail early if the env is broken)
     from ascento_core.robot import load_robot
 
     names = list(load_robot().joint_names)

@@ -135,7 +135,6 @@ def test_yaw_rate_penalty_makes_spinning_cost_more_than_the_position_reward_earn
     # #1's best episode sum (10), at 14 rad/s many times that sum, a half-second 2 rad/s turn
     # (90 deg) almost nothing.
     from ascento_train.config import load_train_config
-    from ascento_train.env import AscentoStairEnv  # noqa: F401  (the env computes it so)
 
     coeff = load_train_config().rewards.yaw_rate
     assert coeff < 0
