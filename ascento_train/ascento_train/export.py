@@ -118,33 +118,30 @@ def stair_mode_note(config: dict) -> str:
     return "stair_mode = 1 on the stairs columns, 0 elsewhere"
 
 
-def actor_module_from_checkpoint(checkpoint: dict):
-    """The checkpoint's deterministic actor as a callable on (N, 27) observation tensors."""
+def _actor_from_checkpoint(checkpoint: dict, source: str = ""):
+    """(torch actor, contract) of a checkpoint, its observation layout checked."""
     from ascento_core.config import load_config
     from ascento_train.config import TrainConfig
     from ascento_train.env import actor_contract
 
-    config = load_config(TrainConfig, checkpoint["config"])
+    config = load_config(TrainConfig, checkpoint["config"], source=source)
     contract = actor_contract(config)
     check_checkpoint_layout(checkpoint, contract)
     actor = build_actor_model(contract.observation_size, contract.action_size,
                               config.ppo.actor_hidden_dims, config.ppo.activation)
     actor.load_state_dict(checkpoint["actor_state_dict"], strict=True)
+    return actor, contract
+
+
+def actor_module_from_checkpoint(checkpoint: dict):
+    """The checkpoint's deterministic actor as a callable on (N, 27) observation tensors."""
+    actor, _ = _actor_from_checkpoint(checkpoint)
     return lambda observation: actor_mean(actor, observation)
 
 
 def export_checkpoint(checkpoint_path: Path, out_dir: Path, evaluation: dict | None = None) -> dict:
-    from ascento_core.config import load_config
-    from ascento_train.config import TrainConfig
-    from ascento_train.env import actor_contract
-
     checkpoint = torch.load(checkpoint_path, map_location="cpu", weights_only=False)
-    config = load_config(TrainConfig, checkpoint["config"], source=str(checkpoint_path))
-    contract = actor_contract(config)
-    check_checkpoint_layout(checkpoint, contract)
-    actor = build_actor_model(contract.observation_size, contract.action_size,
-                              config.ppo.actor_hidden_dims, config.ppo.activation)
-    actor.load_state_dict(checkpoint["actor_state_dict"], strict=True)
+    actor, contract = _actor_from_checkpoint(checkpoint, source=str(checkpoint_path))
     contract.training = {
         "config": checkpoint["config"], "git_commit": checkpoint.get("git_commit", "unknown"),
         "iterations": int(checkpoint["iter"]), "env_steps": int(checkpoint["env_steps"]),

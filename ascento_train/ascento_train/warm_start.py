@@ -8,7 +8,7 @@ measures the actor's mean wheel differential in hold-position episodes on flat g
 it from the last layer's wheel biases (left - d, right + d), and switches reward #2 (pos_bias)
 back on, so that PPO relearns driving to a goal from a balancing, non-spinning start.
 
-    python -m ascento_train.warm_start --checkpoint IN.pt --out OUT.pt [--episodes-envs 64]
+    python -m ascento_train.warm_start --checkpoint IN.pt --out OUT.pt [--envs 64]
 
 It prints the differential it removed and the mean |yaw rate| before and after.
 """
@@ -30,7 +30,8 @@ def last_layer_bias_key(actor_state: dict) -> str:
     return f"mlp.{max(indices)}.bias"
 
 
-def _hold_rollout(checkpoint: dict, num_envs: int, steps: int, seed: int) -> tuple[float, float]:
+def _hold_rollout(checkpoint: dict, wheels: tuple[int, int], num_envs: int, steps: int,
+                  seed: int) -> tuple[float, float]:
     """Mean raw wheel differential (left - right) / 2 and mean |yaw rate| in hold episodes on the
     flat tile, deterministic actor (the exported path: normalizer + mean)."""
     from ascento_train.config import TrainConfig
@@ -50,7 +51,6 @@ def _hold_rollout(checkpoint: dict, num_envs: int, steps: int, seed: int) -> tup
     env.curriculum.levels[:] = 0  # the slope column's level 0: the flat tile
     env.reset()
     actor = actor_module_from_checkpoint(checkpoint)
-    wheels = [i for i, j in enumerate(env.robot.joint_names) if j.endswith("wheel")]
     left, right = wheels
     clip = config.actions.clip
     obs = env.get_observations()["policy"]
@@ -73,11 +73,11 @@ def remove_wheel_spin(checkpoint: dict, num_envs: int = 64, steps: int = 200,
 
     names = list(load_robot().joint_names)
     left, right = names.index("left_wheel"), names.index("right_wheel")
-    before_d, before_yaw = _hold_rollout(checkpoint, num_envs, steps, seed)
+    before_d, before_yaw = _hold_rollout(checkpoint, (left, right), num_envs, steps, seed)
     bias = checkpoint["actor_state_dict"][last_layer_bias_key(checkpoint["actor_state_dict"])]
     bias[left] -= before_d
     bias[right] += before_d
-    after_d, after_yaw = _hold_rollout(checkpoint, num_envs, steps, seed)
+    after_d, after_yaw = _hold_rollout(checkpoint, (left, right), num_envs, steps, seed)
     checkpoint["pos_bias"] = {"history": [], "active": True}
     return {"removed_differential": before_d, "differential_after": after_d,
             "yaw_rate_abs_mean_before_rad_s": before_yaw,
