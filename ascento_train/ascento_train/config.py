@@ -147,6 +147,10 @@ class RewardConfig:
     # the heading error observation earned nothing near the goal (docs/training.md).
     yaw_rate: float = field(0.0, "shaping: -(base yaw rate)^2, (rad/s)^2 (0 = off)",
                             non_positive)
+    yaw_rate_free_rad_s: float = field(
+        0.0, "yaw_rate costs only the part of |base yaw rate| beyond this, -(|w| - free)^2: a "
+        "turn toward the goal up to this rate is free, a spin still costs (0 = the whole yaw "
+        "rate, as up to 2026-12-18)", non_negative)
     heading_near_goal: float = field(0.0, "shaping: -|goal heading - base yaw| (rad) while "
                                      "within near_goal_m of the goal: the heading error "
                                      "observation's meaning (0 = off)", non_negative)

@@ -484,7 +484,8 @@ class AscentoStairEnv:
             "wheel_speed": R.squared_norm(s["joint_vel"][:, ~self.pos_mask], rc.wheel_speed, dt),
         }
         if rc.yaw_rate != 0.0:
-            terms["yaw_rate"] = R.squared_norm(s["gyro"][:, 2:3], rc.yaw_rate, dt)
+            terms["yaw_rate"] = R.yaw_rate_beyond(s["gyro"][:, 2], rc.yaw_rate_free_rad_s,
+                                                  rc.yaw_rate, dt)
         if rc.heading_near_goal > 0.0:
             terms["heading_near_goal"] = R.heading_near_goal(
                 wrap_angle(self.goal_yaw - s["yaw"]), distance, rc.near_goal_m,

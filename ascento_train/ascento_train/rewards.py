@@ -56,6 +56,16 @@ def heading_near_goal(heading_error_rad, distance_m, near_goal_m, coeff, dt):
     return np.where(distance_m <= near_goal_m, -coeff * dt * np.abs(heading_error_rad), 0.0)
 
 
+def yaw_rate_beyond(yaw_rate_rad_s, free_rad_s, coeff, dt):
+    """Shaping: coeff * (|yaw rate| - free)^2 per second where |yaw rate| > free, else 0 (coeff
+    < 0). ``free_rad_s`` 0 is the plain squared yaw rate. Why a free band: a cost on every yaw
+    rate is paid at once by each turn toward the goal, whose gain (#1, #4) comes seconds later;
+    the fresh start of 2026-12-18 learned under -0.05 w^2 never to turn (median bearing error
+    1.8 rad held for the whole 6 s) and stopped 0.3-0.5 m beside its goals."""
+    beyond = np.maximum(np.abs(np.asarray(yaw_rate_rad_s, dtype=np.float64)) - free_rad_s, 0.0)
+    return coeff * dt * np.square(beyond)
+
+
 def squared_norm(x, coeff, dt):
     """Shaping: coeff * |x|^2 per second (coeff < 0 is a penalty)."""
     return coeff * dt * np.sum(np.square(x), axis=-1)

@@ -45,6 +45,7 @@ rewards:
   torque: -1.0e-4
   wheel_speed: -1.0e-4
   yaw_rate: -0.05           # beyond the paper: actors up to v9 spun in place at ~14 rad/s
+  yaw_rate_free_rad_s: 0.0  # 0: the cost is on the whole yaw rate (overlay yaw_turn_free.yaml)
   heading_near_goal: 0.1    # beyond the paper: the goal heading within near_goal_m (as #4's 0.1)
   termination: -10.0
 randomization:

@@ -151,3 +151,37 @@ def test_a_positive_yaw_rate_coefficient_fails_naming_the_key():
 
     with pytest.raises(ConfigError, match="rewards.yaw_rate"):
         load_train_config(overrides={"rewards": {"yaw_rate": 0.01}})
+
+
+def test_yaw_rate_beyond_the_free_band_by_hand():
+    yaw_rate = np.array([0.0, 0.8, -1.0, 1.5, -3.0, 14.0])
+    got = R.yaw_rate_beyond(yaw_rate, 1.0, -0.2, DT)
+    np.testing.assert_allclose(got, [0.0, 0.0, 0.0, -0.2 * DT * 0.25, -0.2 * DT * 4.0,
+                                     -0.2 * DT * 169.0])
+
+
+def test_yaw_rate_with_no_free_band_is_the_squared_yaw_rate():
+    yaw_rate = np.array([-2.0, 0.5, 14.0])
+    np.testing.assert_allclose(R.yaw_rate_beyond(yaw_rate, 0.0, -0.05, DT),
+                               R.squared_norm(yaw_rate[:, None], -0.05, DT))
+
+
+def test_yaw_turn_free_overlay_lets_a_turn_go_free_and_still_makes_a_spin_cost():
+    # 6 s at a mean 2 rad/s (the evaluation's "spinning" threshold) costs more than a tenth of
+    # reward #1's best episode sum (10), v9's 14 rad/s many times it, a 90 deg turn at 1 rad/s
+    # nothing.
+    from ascento_core.paths import config_file
+    from ascento_train.config import load_train_config
+
+    rewards = load_train_config(overlays=[config_file("ascento_train", "yaw_turn_free.yaml")]).rewards
+    cost = lambda w, s: int(s / DT) * R.yaw_rate_beyond(np.array([w]), rewards.yaw_rate_free_rad_s,  # noqa: E731
+                                                        rewards.yaw_rate, DT)[0]
+    assert cost(2.0, 6.0) < -1.0 and cost(14.0, 6.0) < -100.0 and cost(1.0, 1.6) == 0.0
+
+
+def test_a_negative_free_yaw_rate_fails_naming_the_key():
+    from ascento_core.config import ConfigError
+    from ascento_train.config import load_train_config
+
+    with pytest.raises(ConfigError, match="rewards.yaw_rate_free_rad_s"):
+        load_train_config(overrides={"rewards": {"yaw_rate_free_rad_s": -1.0}})
