@@ -513,6 +513,7 @@ class AscentoStairEnv:
         for name, value in terms.items():
             self.episode_sums[name] += value
         s["distance"] = distance
+        s["bearing_error"] = wrap_angle(bearing - s["yaw"])
         return sum(terms.values()), terms
 
     def _terminations(self, s: dict) -> np.ndarray:
@@ -554,6 +555,9 @@ class AscentoStairEnv:
             "cause": np.where(fell, np.where(s["bad"][ids], PHYSICS_RESET_CAUSE,
                                              self.termination_cause[ids]), -1),
             "length_s": self.step_count[ids] * self.dt,
+            # Diagnostic: direction to the goal in the heading frame at the end, rad (0 = facing
+            # it); a robot beside its goal that never turned ends near +-pi/2.
+            "final_bearing_error_rad": s["bearing_error"][ids],
             "yaw_rate_abs_mean_rad_s": (self.episode_yaw_rate_abs_sum[ids]
                                         / np.maximum(self.step_count[ids], 1)),
             "sums": {k: v[ids].copy() for k, v in self.episode_sums.items()},

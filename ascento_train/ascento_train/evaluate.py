@@ -94,6 +94,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
     fell = np.zeros(trials, dtype=bool)
     cause = np.full(trials, -1)
     yaw_rate = np.full(trials, np.nan)
+    bearing_error = np.full(trials, np.nan)
     clip = contract.action_clip
     # Where step trials fail (docs/training.md): the base's farthest advance past the riser, its
     # highest rise, and its height on the last state of the trial (the state before the step
@@ -131,6 +132,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                 fell[ids[first]] = episodes["fell"][first]
                 cause[ids[first]] = episodes["cause"][first]
                 yaw_rate[ids[first]] = episodes["yaw_rate_abs_mean_rad_s"][first]
+                bearing_error[ids[first]] = episodes["final_bearing_error_rad"][first]
                 env.active_envs = np.isnan(result)
             if not np.isnan(result).any():
                 break
@@ -153,7 +155,21 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
         # The levels were set above and an evaluation env never moves them.
         trial_kinds = [terrains[level].kind for level in env.curriculum.levels]
         cell.update(rates_by_kind(trial_kinds, success, fell))
+        cell.update(near_miss_outcomes(result, fell, bearing_error, config.task.success_radius_m))
     return cell
+
+
+def near_miss_outcomes(final_distance_m, fell, final_bearing_error_rad, success_radius_m,
+                       near_miss_max_m: float = 0.6) -> dict:
+    """How the trials that ended upright but missed, within ``near_miss_max_m`` of the goal,
+    stood at the end: ``near_miss_rate`` (share of all trials) and the median |bearing error| of
+    those trials, rad (0 = facing the goal, pi/2 = beside it). Found on the fresh start of
+    2026-12-18: it stopped 0.3-0.5 m beside its goals at a median 1.8 rad, having never turned."""
+    final = np.asarray(final_distance_m, dtype=np.float64)
+    near = ~np.asarray(fell) & (final >= success_radius_m) & (final < near_miss_max_m)
+    bearing = np.abs(np.asarray(final_bearing_error_rad, dtype=np.float64))[near]
+    return {"near_miss_rate": float(near.mean()),
+            "near_miss_bearing_error_p50_rad": float(np.median(bearing)) if bearing.size else None}
 
 
 def rates_by_kind(kinds, success, fell) -> dict:
@@ -312,6 +328,18 @@ def markdown_table(result: dict, name: str = "") -> str:
             lines.append(f"| {'on' if c['stair_mode'] else 'off'} | " + " | ".join(
                 f"{100 * c['success_by_kind'][k]:.1f} / {100 * c['fall_by_kind'][k]:.1f}"
                 if k in c["success_by_kind"] else "-" for k in kinds) + " |")
+        near_cells = [c for c in kind_cells if "near_miss_rate" in c]
+        if near_cells:
+            lines += ["", "Stopped short on other terrains (upright at the end, 20-60 cm from the "
+                      "goal; bearing: direction to the goal in the heading frame, 0 = facing it, "
+                      "1.57 = beside it):", "",
+                      "| stair mode | stopped short (% of trials) | their bearing p50 (rad) |",
+                      "|---|---|---|"]
+            for c in near_cells:
+                bearing = c["near_miss_bearing_error_p50_rad"]
+                lines.append(f"| {'on' if c['stair_mode'] else 'off'} | "
+                             f"{100 * c['near_miss_rate']:.1f} | "
+                             f"{'-' if bearing is None else f'{bearing:.2f}'} |")
     cause_cells = [c for c in result["cells"] if "fall_causes" in c]
     if cause_cells:
         from ascento_train.env import TERMINATION_CAUSES

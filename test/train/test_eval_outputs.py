@@ -6,8 +6,8 @@ import pytest
 
 from ascento_train.env import TERMINATION_CAUSES
 from ascento_train.curve import write_learning_curve
-from ascento_train.evaluate import (approach_outcomes, markdown_table, rates_by_kind, run_protocol,
-                                     step_outcomes, write_outputs)
+from ascento_train.evaluate import (approach_outcomes, markdown_table, near_miss_outcomes,
+                                     rates_by_kind, run_protocol, step_outcomes, write_outputs)
 from ascento_train.export import export_random_actor
 
 
@@ -119,6 +119,24 @@ def test_other_terrains_cell_reports_every_kind_it_ran(tmp_path):
     for key, total in (("success_by_kind", "success_rate"), ("fall_by_kind", "fall_rate")):
         weighted = sum(cell[key][k] * n for k, n in cell["trials_by_kind"].items()) / cell["trials"]
         assert weighted == pytest.approx(cell[total])
+    assert 0.0 <= cell["near_miss_rate"] <= 1.0 - cell["success_rate"] - cell["fall_rate"] + 1e-9
+    if cell["near_miss_rate"] > 0:
+        assert 0.0 <= cell["near_miss_bearing_error_p50_rad"] <= np.pi
+
+
+def test_near_misses_are_upright_trials_that_stopped_short_and_their_bearing():
+    final = np.array([0.1, 0.3, 0.5, 0.59, 0.7, np.inf, 0.25])
+    fell = np.array([False, False, False, False, False, True, False])
+    bearing = np.array([0.0, -1.6, 1.4, 3.0, 0.1, 0.0, -0.2])
+    got = near_miss_outcomes(final, fell, bearing, 0.2)
+    assert got["near_miss_rate"] == pytest.approx(4 / 7)
+    assert got["near_miss_bearing_error_p50_rad"] == pytest.approx(1.5)  # of 1.6, 1.4, 3.0, 0.2
+    assert near_miss_outcomes(final[:1], fell[:1], bearing[:1], 0.2) == {
+        "near_miss_rate": 0.0, "near_miss_bearing_error_p50_rad": None}
+    cell = {"terrain": "other_terrains", "height_m": None, "stair_mode": False, "trials": 7,
+            "success_rate": 1 / 7, **rates_by_kind(["slope"] * 7, final < 0.2, fell), **got}
+    table = markdown_table({"cells": [cell], "trials": 7, "success_radius_m": 0.2})
+    assert "| off | 57.1 | 1.50 |" in table
 
 
 def test_approach_outcomes_count_run_ups_and_split_the_spawn_range():
