@@ -145,8 +145,8 @@ class RewardConfig:
     # Beyond the paper. Without these, every actor up to ascento_stairs_v9 learned to spin in
     # place at ~14 rad/s, holding or driving: nothing in rewards #1-#4 costs a yaw rate, and
     # the heading error observation earned nothing near the goal (docs/training.md).
-    yaw_rate: float = field(0.0, "shaping: -(base yaw rate)^2, (rad/s)^2 (0 = off)",
-                            non_positive)
+    yaw_rate: float = field(0.0, "shaping: -(|base yaw rate| - yaw_rate_free_rad_s)^2 where "
+                            "positive, (rad/s)^2 (0 = off)", non_positive)
     yaw_rate_free_rad_s: float = field(
         0.0, "yaw_rate costs only the part of |base yaw rate| beyond this, -(|w| - free)^2: a "
         "turn toward the goal up to this rate is free, a spin still costs (0 = the whole yaw "

@@ -465,15 +465,17 @@ class AscentoStairEnv:
         speed = np.linalg.norm(v_xy, axis=1)
         # Reward #1's window is the last T_r of the T after the go (hold-then-go episodes).
         time_s = (self.step_count - self.go_step) * dt
-        bearing = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+        # Direction to the goal in the heading frame (0 = facing it): #4's input, and kept in
+        # the state for the episode's final_bearing_error_rad.
+        s["bearing_error"] = wrap_angle(np.arctan2(to_goal[:, 1], to_goal[:, 0]) - s["yaw"])
         terms = {
             "position": R.position(distance, time_s, task.episode_length_s, task.reward_window_s,
                                    rc.position, dt),
             "pos_bias": (R.pos_bias(v_xy, to_goal, rc.pos_bias, dt) if self.pos_bias_switch.active
                          else np.zeros(self.num_envs)),
             "stall": R.stall(speed, distance, rc.stall_speed_m_s, rc.near_goal_m, rc.stall, dt),
-            "face_goal": R.face_goal(wrap_angle(bearing - s["yaw"]), distance, rc.near_goal_m,
-                                     rc.face_goal, dt),
+            "face_goal": R.face_goal(s["bearing_error"], distance, rc.near_goal_m, rc.face_goal,
+                                     dt),
             "upright": R.squared_norm(projected_gravity(s["quat"])[:, :2], rc.upright, dt),
             "base_height": R.base_height(s["height"], self.height_command, rc.base_height, dt),
             "action_rate": R.squared_norm(action - self.last_action, rc.action_rate, dt),
@@ -513,7 +515,6 @@ class AscentoStairEnv:
         for name, value in terms.items():
             self.episode_sums[name] += value
         s["distance"] = distance
-        s["bearing_error"] = wrap_angle(bearing - s["yaw"])
         return sum(terms.values()), terms
 
     def _terminations(self, s: dict) -> np.ndarray:

@@ -136,12 +136,13 @@ def test_yaw_rate_penalty_makes_spinning_cost_more_than_the_position_reward_earn
     # (90 deg) almost nothing.
     from ascento_train.config import load_train_config
 
-    coeff = load_train_config().rewards.yaw_rate
+    rewards = load_train_config().rewards
+    coeff, free = rewards.yaw_rate, rewards.yaw_rate_free_rad_s
     assert coeff < 0
     steps = int(6.0 / DT)
-    spin = steps * R.squared_norm(np.array([[14.0]]), coeff, DT)[0]
-    slow_spin = steps * R.squared_norm(np.array([[2.0]]), coeff, DT)[0]
-    turn = int(0.5 / DT) * R.squared_norm(np.array([[2.0]]), coeff, DT)[0]
+    spin = steps * R.yaw_rate_beyond(np.array([14.0]), free, coeff, DT)[0]
+    slow_spin = steps * R.yaw_rate_beyond(np.array([2.0]), free, coeff, DT)[0]
+    turn = int(0.5 / DT) * R.yaw_rate_beyond(np.array([2.0]), free, coeff, DT)[0]
     assert spin < -50.0 and slow_spin < -1.0 and turn > -0.15
 
 
