@@ -169,7 +169,8 @@ def near_miss_outcomes(final_distance_m, fell, final_bearing_error_rad, success_
     near = ~np.asarray(fell) & (final >= success_radius_m) & (final < near_miss_max_m)
     bearing = np.abs(np.asarray(final_bearing_error_rad, dtype=np.float64))[near]
     return {"near_miss_rate": float(near.mean()),
-            "near_miss_bearing_error_p50_rad": float(np.median(bearing)) if bearing.size else None}
+            "near_miss_bearing_error_p50_rad": float(np.median(bearing)) if bearing.size else None,
+            "near_miss_band_m": [float(success_radius_m), float(near_miss_max_m)]}
 
 
 def rates_by_kind(kinds, success, fell) -> dict:
@@ -330,7 +331,9 @@ def markdown_table(result: dict, name: str = "") -> str:
                 if k in c["success_by_kind"] else "-" for k in kinds) + " |")
         near_cells = [c for c in kind_cells if "near_miss_rate" in c]
         if near_cells:
-            lines += ["", "Stopped short on other terrains (upright at the end, 20-60 cm from the "
+            band_lo_m, band_hi_m = near_cells[0]["near_miss_band_m"]
+            lines += ["", "Stopped short on other terrains (upright at the end, "
+                      f"{100 * band_lo_m:.0f}-{100 * band_hi_m:.0f} cm from the "
                       "goal; bearing: direction to the goal in the heading frame, 0 = facing it, "
                       "1.57 = beside it):", "",
                       "| stair mode | stopped short (% of trials) | their bearing p50 (rad) |",

@@ -132,11 +132,14 @@ def test_near_misses_are_upright_trials_that_stopped_short_and_their_bearing():
     assert got["near_miss_rate"] == pytest.approx(4 / 7)
     assert got["near_miss_bearing_error_p50_rad"] == pytest.approx(1.5)  # of 1.6, 1.4, 3.0, 0.2
     assert near_miss_outcomes(final[:1], fell[:1], bearing[:1], 0.2) == {
-        "near_miss_rate": 0.0, "near_miss_bearing_error_p50_rad": None}
+        "near_miss_rate": 0.0, "near_miss_bearing_error_p50_rad": None, "near_miss_band_m": [0.2, 0.6]}
     cell = {"terrain": "other_terrains", "height_m": None, "stair_mode": False, "trials": 7,
             "success_rate": 1 / 7, **rates_by_kind(["slope"] * 7, final < 0.2, fell), **got}
     table = markdown_table({"cells": [cell], "trials": 7, "success_radius_m": 0.2})
     assert "| off | 57.1 | 1.50 |" in table
+    assert "20-60 cm from the goal" in table
+    wider = {**cell, **near_miss_outcomes(final, fell, bearing, 0.3, near_miss_max_m=0.8)}
+    assert "30-80 cm from the goal" in markdown_table({"cells": [wider], "trials": 7, "success_radius_m": 0.3})
 
 
 def test_approach_outcomes_count_run_ups_and_split_the_spawn_range():
