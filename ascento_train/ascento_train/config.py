@@ -130,6 +130,9 @@ class RewardConfig:
                                             "mean of #1 per episode reaches this fraction of "
                                             "its best possible value", in_range(0, 1))
     pos_bias_running_mean_episodes: int = field(200, "episodes in #2's running mean", positive)
+    pos_bias_per_column: bool = field(False, "beyond the paper: one #2 switch per curriculum "
+                                      "column, each on its own episodes' running mean (false "
+                                      "= the paper's one switch for all columns)")
     stall: float = field(1.0, "#3 r_stall coefficient (paper 1.0)")
     stall_speed_m_s: float = field(0.1, "#3 stall below this speed", positive)
     near_goal_m: float = field(0.5, "#3 and #4 apply beyond this distance to the goal", positive)

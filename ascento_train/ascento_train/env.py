@@ -181,8 +181,13 @@ class AscentoStairEnv:
                                      self.rng)
         self.noise_level = config.randomization.observation_noise_level if training else 0.0
         best = R.position_best_episode_sum(config.rewards.position)
-        self.pos_bias_switch = R.PosBiasSwitch(best, config.rewards.pos_bias_switch_fraction,
-                                               config.rewards.pos_bias_running_mean_episodes)
+        if config.rewards.pos_bias_per_column:
+            self.pos_bias_switch = R.ColumnPosBiasSwitch(
+                self.tiles.num_columns, best, config.rewards.pos_bias_switch_fraction,
+                config.rewards.pos_bias_running_mean_episodes)
+        else:
+            self.pos_bias_switch = R.PosBiasSwitch(best, config.rewards.pos_bias_switch_fraction,
+                                                   config.rewards.pos_bias_running_mean_episodes)
         self.counters = {"physics_resets": 0, "clipped_actions": 0, "ctrl_outside_range": 0,
                          "falls": 0, "time_outs": 0, "off_tile": 0, "pushes": 0}
         self.termination_cause = np.full(self.num_envs, -1)
@@ -471,8 +476,9 @@ class AscentoStairEnv:
         terms = {
             "position": R.position(distance, time_s, task.episode_length_s, task.reward_window_s,
                                    rc.position, dt),
-            "pos_bias": (R.pos_bias(v_xy, to_goal, rc.pos_bias, dt) if self.pos_bias_switch.active
-                         else np.zeros(self.num_envs)),
+            "pos_bias": (np.where(self.pos_bias_switch.active_envs(self.curriculum.columns),
+                                  R.pos_bias(v_xy, to_goal, rc.pos_bias, dt), 0.0)
+                         if self.pos_bias_switch.active else np.zeros(self.num_envs)),
             "stall": R.stall(speed, distance, rc.stall_speed_m_s, rc.near_goal_m, rc.stall, dt),
             "face_goal": R.face_goal(s["bearing_error"], distance, rc.near_goal_m, rc.face_goal,
                                      dt),
@@ -549,7 +555,8 @@ class AscentoStairEnv:
         if self.training:
             self.curriculum.update(ids[full], final[full])
         if self.training:
-            self.pos_bias_switch.update(self.episode_sums["position"][ids][full])
+            self.pos_bias_switch.update(self.episode_sums["position"][ids][full],
+                                        self.curriculum.columns[ids][full])
         extras["episodes"] = {
             "env_ids": ids, "final_distance": final, "success": final < self.cfg.task.success_radius_m,
             "column": self.curriculum.columns[ids], "fell": fell, "full": full,

@@ -106,7 +106,8 @@ class PosBiasSwitch:
         self.active = True
         self.switched_off_now = False
 
-    def update(self, finished_episode_position_sums: np.ndarray) -> None:
+    def update(self, finished_episode_position_sums: np.ndarray, columns=None) -> None:
+        """``columns`` (the finished episodes' curriculum columns) is ignored: one switch for all."""
         if not self.active or len(finished_episode_position_sums) == 0:
             return
         self.history.extend(float(v) for v in finished_episode_position_sums)
@@ -119,6 +120,13 @@ class PosBiasSwitch:
         happened, self.switched_off_now = self.switched_off_now, False
         return happened
 
+    def active_envs(self, columns: np.ndarray) -> np.ndarray:
+        """(N,) bool: where #2 is paid, for envs on ``columns``."""
+        return np.full(np.shape(columns), self.active)
+
+    def describe(self) -> str:
+        return f"running mean of #1 {self.running_mean:.2f} >= {self.threshold:.2f}"
+
     @property
     def running_mean(self) -> float:
         return float(np.mean(self.history)) if self.history else 0.0
@@ -127,5 +135,67 @@ class PosBiasSwitch:
         return {"history": list(self.history), "active": self.active}
 
     def load_state_dict(self, state: dict) -> None:
+        if "per_column" in state:
+            raise ValueError("the checkpoint switched reward #2 per curriculum column; resume "
+                             "with rewards.pos_bias_per_column: true")
         self.history = list(state["history"])
         self.active = bool(state["active"])
+
+
+class ColumnPosBiasSwitch:
+    """Reward #2's switch per curriculum column (``rewards.pos_bias_per_column``): each column
+    keeps #2 until the running mean of #1 over its own episodes reaches the fraction of the
+    best, by ``PosBiasSwitch``'s rule. Beyond the paper, which has one switch for all columns:
+    a fresh start turned #2 off at iteration 64 (flat tiles pay #1 early), before a stairs tile
+    had paid anything."""
+
+    def __init__(self, num_columns: int, best_episode_sum: float, fraction: float,
+                 window_episodes: int):
+        self.switches = [PosBiasSwitch(best_episode_sum, fraction, window_episodes)
+                         for _ in range(num_columns)]
+        self.threshold = self.switches[0].threshold
+        self.switched_columns: list[int] = []
+        # Set when a checkpoint with one switch for all columns was loaded: every column starts
+        # its own switch afresh (on), whatever the old switch said.
+        self.restarted_from_single_switch = False
+
+    def update(self, finished_episode_position_sums: np.ndarray, columns: np.ndarray) -> None:
+        sums = np.asarray(finished_episode_position_sums, dtype=np.float64)
+        columns = np.asarray(columns)
+        if sums.shape != columns.shape:
+            raise ValueError(f"{sums.shape} episode sums for {columns.shape} columns")
+        for c in np.unique(columns):
+            switch = self.switches[int(c)]
+            switch.update(sums[columns == c])
+            if switch.consume_switch_event():
+                self.switched_columns.append(int(c))
+
+    @property
+    def active(self) -> bool:
+        return any(s.active for s in self.switches)
+
+    def active_envs(self, columns: np.ndarray) -> np.ndarray:
+        return np.array([s.active for s in self.switches])[np.asarray(columns)]
+
+    def consume_switch_event(self) -> bool:
+        return bool(self.switched_columns)
+
+    def describe(self) -> str:
+        text = ", ".join(f"column {c} (running mean of #1 {self.switches[c].running_mean:.2f})"
+                         for c in self.switched_columns)
+        self.switched_columns = []
+        on = [c for c, s in enumerate(self.switches) if s.active]
+        return f"{text} >= {self.threshold:.2f}; still on for columns {on}"
+
+    def state_dict(self) -> dict:
+        return {"per_column": [s.state_dict() for s in self.switches]}
+
+    def load_state_dict(self, state: dict) -> None:
+        if "per_column" not in state:
+            self.restarted_from_single_switch = True
+            return
+        if len(state["per_column"]) != len(self.switches):
+            raise ValueError(f"the checkpoint has reward #2 switches for {len(state['per_column'])} "
+                             f"columns, this terrain {len(self.switches)}")
+        for switch, saved in zip(self.switches, state["per_column"]):
+            switch.load_state_dict(saved)

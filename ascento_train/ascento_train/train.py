@@ -208,6 +208,10 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
                   f"{env.curriculum.reassigned_on_load} envs moved to another column and "
                   f"restart at its easiest levels", flush=True)
         env.pos_bias_switch.load_state_dict(checkpoint["pos_bias"])
+        if getattr(env.pos_bias_switch, "restarted_from_single_switch", False):
+            print(f"[train] the checkpoint has one reward #2 switch (active: "
+                  f"{checkpoint['pos_bias']['active']}); rewards.pos_bias_per_column starts one "
+                  f"per column, all on", flush=True)
         state = {"iteration": int(checkpoint["iter"]), "env_steps": int(checkpoint["env_steps"]),
                  "wall_time_s": float(checkpoint["wall_time_s"])}
         if checkpoint.get("git_commit") and checkpoint["git_commit"] != commit:
@@ -292,9 +296,7 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
             state["wall_time_s"] += time.monotonic() - t0
             if env.pos_bias_switch.consume_switch_event():
                 print(f"[train] reward #2 (pos_bias) switched off at iteration "
-                      f"{state['iteration']}: running mean of #1 "
-                      f"{env.pos_bias_switch.running_mean:.2f} >= "
-                      f"{env.pos_bias_switch.threshold:.2f}", flush=True)
+                      f"{state['iteration']}: {env.pos_bias_switch.describe()}", flush=True)
             success = stats.success_rates()
             levels = env.curriculum.mean_level(env.tiles.num_columns).tolist()
             pos_sum = float(np.mean(stats.sums.get("position", [0.0]) or [0.0]))

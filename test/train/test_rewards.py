@@ -186,3 +186,49 @@ def test_a_negative_free_yaw_rate_fails_naming_the_key():
 
     with pytest.raises(ConfigError, match="rewards.yaw_rate_free_rad_s"):
         load_train_config(overrides={"rewards": {"yaw_rate_free_rad_s": -1.0}})
+
+
+def test_pos_bias_per_column_switches_each_column_on_its_own_episodes():
+    switch = R.ColumnPosBiasSwitch(num_columns=3, best_episode_sum=10.0, fraction=0.5,
+                                   window_episodes=2)
+    switch.update(np.array([9.0, 1.0, 8.0]), np.array([1, 0, 1]))  # column 1: mean 8.5 >= 5
+    assert switch.consume_switch_event()
+    assert "column 1 (running mean of #1 8.50) >= 5.00; still on for columns [0, 2]" in switch.describe()
+    assert not switch.consume_switch_event()  # describe() consumed the event
+    np.testing.assert_array_equal(switch.active_envs(np.array([0, 1, 2, 1])),
+                                  [True, False, True, False])
+    switch.update(np.array([2.0, 9.0]), np.array([0, 2]))  # column 0 [1, 2]: 1.5; column 2: 1 episode
+    assert switch.active and not switch.consume_switch_event()
+    with pytest.raises(ValueError, match="episode sums"):
+        switch.update(np.array([1.0]), np.array([0, 2]))
+    # A checkpoint round trip keeps each column's state; a single switch's state restarts them.
+    again = R.ColumnPosBiasSwitch(3, 10.0, 0.5, 2)
+    again.load_state_dict(switch.state_dict())
+    np.testing.assert_array_equal(again.active_envs(np.arange(3)), [True, False, True])
+    assert again.switches[0].history == [1.0, 2.0] and not again.restarted_from_single_switch
+    fresh = R.ColumnPosBiasSwitch(3, 10.0, 0.5, 2)
+    fresh.load_state_dict({"history": [9.0], "active": False})
+    assert fresh.restarted_from_single_switch and fresh.active_envs(np.arange(3)).all()
+    with pytest.raises(ValueError, match="pos_bias_per_column"):
+        R.PosBiasSwitch(10.0, 0.5, 2).load_state_dict(switch.state_dict())
+    with pytest.raises(ValueError, match="for 3 columns, this terrain 2"):
+        R.ColumnPosBiasSwitch(2, 10.0, 0.5, 2).load_state_dict(switch.state_dict())
+
+
+def test_env_pays_pos_bias_only_on_columns_whose_switch_is_on():
+    import torch
+
+    from ascento_train.env import AscentoStairEnv
+
+    from conftest import small_config
+
+    env = AscentoStairEnv(small_config(rewards={"pos_bias_per_column": True}))
+    assert isinstance(env.pos_bias_switch, R.ColumnPosBiasSwitch)
+    env.pos_bias_switch.switches[0].active = False  # the stairs column
+    for _ in range(5):
+        env.step(torch.zeros(env.num_envs, 6))
+    paid = env.episode_sums["pos_bias"]
+    on_stairs = env.curriculum.columns == 0
+    assert on_stairs.any() and (~on_stairs).any()
+    assert np.all(paid[on_stairs] == 0.0)
+    assert np.any(paid[~on_stairs] != 0.0)

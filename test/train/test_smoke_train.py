@@ -90,3 +90,19 @@ def test_episode_yaw_rate_diagnostic_is_the_mean_absolute_base_yaw_rate():
     assert (env.step_count == steps).all()  # no env ended: the sums are whole episodes so far
     np.testing.assert_allclose(env.episode_yaw_rate_abs_sum, seen, rtol=1e-9, atol=1e-12)
     assert seen.max() > 0.0
+
+
+def test_resume_switches_reward_2_per_column_and_refuses_to_switch_back(tmp_path, capsys):
+    import pytest
+
+    train(small_config(), tmp_path / "run", quiet=True)
+    checkpoint = tmp_path / "run" / "checkpoint.pt"
+    assert "per_column" not in load_checkpoint(checkpoint)["pos_bias"]
+    per_column = small_config(run={"max_iterations": 3}, rewards={"pos_bias_per_column": True})
+    train(per_column, tmp_path / "run", resume=checkpoint, quiet=True)
+    assert "starts one per column, all on" in capsys.readouterr().out
+    saved = load_checkpoint(checkpoint)["pos_bias"]["per_column"]
+    assert len(saved) == 2 and all(s["active"] for s in saved)
+    with pytest.raises(ValueError, match="rewards.pos_bias_per_column"):
+        train(small_config(run={"max_iterations": 4}), tmp_path / "run", resume=checkpoint,
+              quiet=True)
