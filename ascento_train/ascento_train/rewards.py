@@ -154,7 +154,8 @@ class ColumnPosBiasSwitch:
         self.switches = [PosBiasSwitch(best_episode_sum, fraction, window_episodes)
                          for _ in range(num_columns)]
         self.threshold = self.switches[0].threshold
-        self.switched_columns: list[int] = []
+        self.switched_columns: list[int] = []  # since the last consume_switch_event
+        self.last_switched_columns: list[int] = []  # what describe() names
         # Set when a checkpoint with one switch for all columns was loaded: every column starts
         # its own switch afresh (on), whatever the old switch said.
         self.restarted_from_single_switch = False
@@ -178,12 +179,12 @@ class ColumnPosBiasSwitch:
         return np.array([s.active for s in self.switches])[np.asarray(columns)]
 
     def consume_switch_event(self) -> bool:
-        return bool(self.switched_columns)
+        self.last_switched_columns, self.switched_columns = self.switched_columns, []
+        return bool(self.last_switched_columns)
 
     def describe(self) -> str:
         text = ", ".join(f"column {c} (running mean of #1 {self.switches[c].running_mean:.2f})"
-                         for c in self.switched_columns)
-        self.switched_columns = []
+                         for c in self.last_switched_columns)
         on = [c for c, s in enumerate(self.switches) if s.active]
         return f"{text} >= {self.threshold:.2f}; still on for columns {on}"
 

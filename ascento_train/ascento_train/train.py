@@ -23,6 +23,7 @@ from ascento_core.config import ConfigError
 from ascento_core.observation import ACTOR_TERMS, observation_size
 
 from ascento_train.config import TrainConfig, load_train_config
+from ascento_train.rewards import ColumnPosBiasSwitch
 
 CHECKPOINT_NAME = "checkpoint.pt"
 
@@ -208,7 +209,8 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
                   f"{env.curriculum.reassigned_on_load} envs moved to another column and "
                   f"restart at its easiest levels", flush=True)
         env.pos_bias_switch.load_state_dict(checkpoint["pos_bias"])
-        if getattr(env.pos_bias_switch, "restarted_from_single_switch", False):
+        if (isinstance(env.pos_bias_switch, ColumnPosBiasSwitch)
+                and env.pos_bias_switch.restarted_from_single_switch):
             print(f"[train] the checkpoint has one reward #2 switch (active: "
                   f"{checkpoint['pos_bias']['active']}); rewards.pos_bias_per_column starts one "
                   f"per column, all on", flush=True)

@@ -194,7 +194,7 @@ def test_pos_bias_per_column_switches_each_column_on_its_own_episodes():
     switch.update(np.array([9.0, 1.0, 8.0]), np.array([1, 0, 1]))  # column 1: mean 8.5 >= 5
     assert switch.consume_switch_event()
     assert "column 1 (running mean of #1 8.50) >= 5.00; still on for columns [0, 2]" in switch.describe()
-    assert not switch.consume_switch_event()  # describe() consumed the event
+    assert not switch.consume_switch_event()  # the first call consumed the event
     np.testing.assert_array_equal(switch.active_envs(np.array([0, 1, 2, 1])),
                                   [True, False, True, False])
     switch.update(np.array([2.0, 9.0]), np.array([0, 2]))  # column 0 [1, 2]: 1.5; column 2: 1 episode
