@@ -46,6 +46,13 @@ def write_learning_curve(progress_csv: Path, out_dir: Path, every: int = 10) -> 
 
 
 def write_png_lines(path: Path, x: np.ndarray, series: list[np.ndarray], width=720, height=360):
+    Path(path).write_bytes(encode_png(render_lines(x, series, width, height)))
+
+
+def render_lines(x: np.ndarray, series: list[np.ndarray], width=720, height=360) -> np.ndarray:
+    """An RGB image (height, width, 3) of each series in [0, 1] over ``x``. A NaN (an iteration
+    that logged no finished episode, such as the first of a resumed run) leaves a gap in its
+    line instead of a drop to 0."""
     img = np.full((height, width, 3), 255, dtype=np.uint8)
     m = 30
     img[height - m, m:width - m] = 0
@@ -57,11 +64,15 @@ def write_png_lines(path: Path, x: np.ndarray, series: list[np.ndarray], width=7
         px = (m + (x - x0) / max(x1 - x0, 1e-9) * (width - 2 * m - 1)).astype(int)
         for k, y in enumerate(series):
             color = COLORS[k % len(COLORS)]
-            y = np.clip(np.nan_to_num(y, nan=0.0), 0.0, 1.0)
+            y = np.asarray(y, dtype=np.float64)
+            missing = np.isnan(y)
+            y = np.clip(np.where(missing, 0.0, y), 0.0, 1.0)
             py = (height - m - y * (height - 2 * m)).astype(int)
             for i in range(len(px) - 1):
+                if missing[i] or missing[i + 1]:
+                    continue
                 n = max(abs(px[i + 1] - px[i]), abs(py[i + 1] - py[i]), 1)
                 xs = np.linspace(px[i], px[i + 1], n + 1).astype(int)
                 ys = np.linspace(py[i], py[i + 1], n + 1).astype(int)
                 img[ys, xs] = color
-    Path(path).write_bytes(encode_png(img))
+    return img

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from ascento_train.env import TERMINATION_CAUSES
-from ascento_train.curve import write_learning_curve
+from ascento_train.curve import COLORS, render_lines, write_learning_curve
 from ascento_train.evaluate import (approach_outcomes, markdown_table, near_miss_outcomes,
                                      rates_by_kind, run_protocol, step_outcomes, write_outputs)
 from ascento_train.export import export_random_actor
@@ -63,6 +63,16 @@ def test_learning_curve_files(tmp_path):
     assert info["iterations"] == 30
     assert (tmp_path / "training_curve.png").read_bytes()[:4] == b"\x89PNG"
     assert np.isclose(float(lines[-1].split(",")[-2]), 1.0)
+
+
+def test_learning_curve_leaves_a_gap_where_an_iteration_logged_nothing():
+    x = np.arange(6, dtype=np.float64)
+    img = render_lines(x, [np.array([0.5, 0.5, np.nan, 0.5, 0.5, 0.5])], width=200, height=100)
+    rows = np.nonzero(np.all(img == np.array(COLORS[0], dtype=np.uint8), axis=-1))[0]
+    assert rows.size > 0
+    assert rows.min() == rows.max()  # flat at 0.5: no segment dives to 0 at the NaN
+    cols = np.nonzero(np.all(img == np.array(COLORS[0], dtype=np.uint8), axis=-1))[1]
+    assert np.setdiff1d(np.arange(cols.min(), cols.max() + 1), cols).size > 0  # the gap
 
 
 def test_protocol_runs_an_actor_trained_with_column_weights(tmp_path):
