@@ -68,10 +68,9 @@ def test_learning_curve_files(tmp_path):
 def test_learning_curve_leaves_a_gap_where_an_iteration_logged_nothing():
     x = np.arange(6, dtype=np.float64)
     img = render_lines(x, [np.array([0.5, 0.5, np.nan, 0.5, 0.5, 0.5])], width=200, height=100)
-    rows = np.nonzero(np.all(img == np.array(COLORS[0], dtype=np.uint8), axis=-1))[0]
+    rows, cols = np.nonzero(np.all(img == np.array(COLORS[0], dtype=np.uint8), axis=-1))
     assert rows.size > 0
     assert rows.min() == rows.max()  # flat at 0.5: no segment dives to 0 at the NaN
-    cols = np.nonzero(np.all(img == np.array(COLORS[0], dtype=np.uint8), axis=-1))[1]
     assert np.setdiff1d(np.arange(cols.min(), cols.max() + 1), cols).size > 0  # the gap
 
 
