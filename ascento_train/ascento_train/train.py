@@ -99,7 +99,8 @@ CAUSE_LABELS = {"base_contact": "base", "thigh_contact": "thigh", "tilt": "tilt"
 
 
 class RunStats:
-    """Per-column success rates (last finished full episodes) and episode sums for logging."""
+    """Per-column success rates and the fall fraction (last finished full-length episodes),
+    fall causes and episode sums (all finished episodes) for logging."""
 
     def __init__(self, num_columns: int, window: int = 200):
         self.window = window
@@ -124,7 +125,9 @@ class RunStats:
             lst = self.sums.setdefault(name, [])
             lst.extend(values.tolist())
             del lst[:-self.window * 4]
-        self.falls.extend(episodes["fell"].astype(float).tolist())
+        # Over full-length episodes, like success: the episodes cut short by the randomized
+        # start of a (resumed) run end mostly on time-outs and would log a fall fraction near 0.
+        self.falls.extend(episodes["fell"][full].astype(float).tolist())
         del self.falls[:-self.window * 4]
         for column, cause in zip(episodes["column"], episodes["cause"]):
             lst = self.causes[int(column)]

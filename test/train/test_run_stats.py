@@ -1,4 +1,4 @@
-"""The training log's per-column statistics: success over full episodes, fall causes."""
+"""The training log's per-column statistics: success and falls over full episodes, fall causes."""
 import numpy as np
 import pytest
 
@@ -28,3 +28,14 @@ def test_fall_causes_are_shares_of_the_columns_episodes():
     assert stats.fall_causes([0])["base_contact"] == 0.0
     assert stats.fall_causes([2])["base_contact"] == 1.0
     assert RunStats(num_columns=2).fall_causes([0, 1]) == {}
+
+
+def test_fall_fraction_counts_only_full_length_episodes():
+    """A resumed run's first iteration ends the episodes its randomized start cut short, nearly
+    all on time-outs: they must not pull the logged fall fraction toward 0."""
+    stats = RunStats(num_columns=1)
+    tilt = TERMINATION_CAUSES.index("tilt")
+    stats.add(episodes([0] * 4, [-1, -1, -1, -1], full=[False] * 4))
+    assert stats.falls == []  # no full-length episode yet: the log writes NaN
+    stats.add(episodes([0] * 4, [tilt, -1, tilt, -1], full=[True, True, False, False]))
+    assert np.mean(stats.falls) == pytest.approx(0.5)
