@@ -58,11 +58,14 @@ class Curriculum:
             self.levels = self._levels_drawn_from(levels, saved_columns)
             self.resized_on_load = (int(levels.size), int(self.levels.size))
             return
-        # An env whose column changed (other column weights) starts its new column afresh:
-        # a level earned on a slope says nothing about a step.
+        # An env whose column changed (other column weights) takes a level from the saved
+        # levels of its new column: a level earned on a slope says nothing about a step, and
+        # restarting it at the easiest levels would pull the column's level down for hundreds
+        # of iterations (runs/a11: 336 of 512 envs moved, the other columns fell from 7-8 to 4).
         moved = saved_columns != self.columns
         self.reassigned_on_load = int(moved.sum())
-        levels[moved] = self.rng.integers(0, self.start_level_max + 1, size=int(moved.sum()))
+        drawn = self._levels_drawn_from(levels, saved_columns)
+        levels[moved] = drawn[moved]
         self.levels = levels
 
     def _levels_drawn_from(self, saved_levels: np.ndarray, saved_columns: np.ndarray) -> np.ndarray:

@@ -210,7 +210,7 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
         if env.curriculum.reassigned_on_load:
             print(f"[train] column weights differ from the checkpoint's: "
                   f"{env.curriculum.reassigned_on_load} envs moved to another column and "
-                  f"restart at its easiest levels", flush=True)
+                  f"draw their levels from the saved levels of their new column", flush=True)
         env.pos_bias_switch.load_state_dict(checkpoint["pos_bias"])
         if (isinstance(env.pos_bias_switch, ColumnPosBiasSwitch)
                 and env.pos_bias_switch.restarted_from_single_switch):

@@ -48,15 +48,26 @@ def test_column_weights_give_each_column_its_share_interleaved():
             column_assignment(6, 3, bad)
 
 
-def test_loading_levels_saved_with_other_columns_restarts_the_moved_envs():
+def test_loading_levels_saved_with_other_columns_moves_envs_at_their_new_columns_levels():
     saved = make()
-    saved.levels[:] = [4, 5, 6, 7, 8, 9]
+    saved.levels[:] = [4, 5, 6, 7, 8, 9]  # columns 0, 1, 2, 0, 1, 2
+    saved_pool = {c: set(saved.levels[saved.columns == c].tolist()) for c in range(3)}
     weighted = Curriculum(6, 3, 12, 0, 0.2, 0.5, np.random.default_rng(0), [2, 1, 1])
     weighted.load_state_dict(saved.state_dict())
     same = weighted.columns == saved.columns
     assert weighted.reassigned_on_load == int((~same).sum()) > 0
     assert (weighted.levels[same] == saved.levels[same]).all()
-    assert (weighted.levels[~same] == 0).all()
+    # a moved env never keeps the level of its old column, nor restarts at 0
+    for env in np.flatnonzero(~same):
+        assert weighted.levels[env] in saved_pool[weighted.columns[env]]
+    assert (weighted.levels[~same] > 0).all()
+    # a column the checkpoint had no env on starts afresh
+    saved_two = Curriculum(6, 3, 12, 0, 0.2, 0.5, np.random.default_rng(0), [1, 1, 0])
+    saved_two.levels[:] = 9
+    equal = make()
+    equal.load_state_dict(saved_two.state_dict())
+    assert (equal.levels[equal.columns == 2] == 0).all()
+    assert (equal.levels[equal.columns != 2] == 9).all()
     plain = make()
     plain.load_state_dict(saved.state_dict())
     assert plain.reassigned_on_load == 0 and plain.levels.tolist() == [4, 5, 6, 7, 8, 9]
