@@ -69,9 +69,10 @@ class Curriculum:
         self.levels = levels
 
     def _levels_drawn_from(self, saved_levels: np.ndarray, saved_columns: np.ndarray) -> np.ndarray:
-        """A different env count (a resume with more or fewer envs): each env draws its level
-        from the saved levels of its own column, so that every column keeps its level spread;
-        a column the checkpoint had no env on starts afresh."""
+        """Each env draws its level from the saved levels of its own column, so that every
+        column keeps its level spread (used for a resume with more or fewer envs, and for the
+        envs that other column weights moved); a column the checkpoint had no env on starts
+        afresh."""
         levels = self.rng.integers(0, self.start_level_max + 1, size=self.columns.size)
         for c in np.unique(self.columns):
             pool = saved_levels[saved_columns == c]
