@@ -26,6 +26,7 @@ setup(
             "eval = ascento_train.evaluate:add_parser",
             "export = ascento_train.export:add_parser",
             "select = ascento_train.snapshots:add_parser",
+            "average = ascento_train.average:add_parser",
         ],
         "ascento.benchmarks": [
             "train = ascento_train.bench:add_parser",

@@ -151,6 +151,8 @@ def export_checkpoint(checkpoint_path: Path, out_dir: Path, evaluation: dict | N
         "ablation": checkpoint["config"].get("ablation", {}),
         "stair_mode_note": stair_mode_note(checkpoint["config"]),
     }
+    if "averaged_from" in checkpoint:  # written by ``ascento average``
+        contract.training["averaged_from"] = checkpoint["averaged_from"]
     contract.evaluation = evaluation or {}
     return export_actor(actor, contract, out_dir)
 

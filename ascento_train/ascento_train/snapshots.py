@@ -89,29 +89,74 @@ def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other
                             hold_keeps_stair_mode=hold_keeps_stair_mode)
 
 
+AVERAGES_DIR = "averages"
+
+
+def averaged_snapshots(run_dir: Path, candidates: list[tuple[int, Path]], window: int
+                       ) -> list[tuple[int, Path]]:
+    """For each candidate snapshot, the weight average of it and the ``window - 1`` snapshots
+    of the run before it, written under ``run_dir/averages``; candidates without that many
+    predecessors are left out (and said so on stderr)."""
+    from ascento_train.average import write_average
+
+    everything = find_snapshots(run_dir)
+    position = {iteration: k for k, (iteration, _) in enumerate(everything)}
+    out = []
+    for iteration, _ in candidates:
+        k = position[iteration]
+        if k + 1 < window:
+            print(f"ascento select: iteration {iteration} has {k} snapshots before it, "
+                  f"--average {window} needs {window - 1}; skipped", file=sys.stderr)
+            continue
+        target = Path(run_dir) / AVERAGES_DIR / f"average{window}_{iteration:06d}.pt"
+        write_average([p for _, p in everything[k + 1 - window:k + 1]], target)
+        out.append((iteration, target))
+    return out
+
+
+def load_sources(path: Path) -> list[int]:
+    from ascento_train.train import load_checkpoint
+
+    return [int(s["iteration"]) for s in load_checkpoint(path).get("averaged_from", [])]
+
+
 def format_row(row: dict) -> str:
     steps = " ".join(f"{k} {100 * v:5.1f}%" for k, v in row["steps"].items())
     other = "" if row["other_terrains"] is None else f" | other {100 * row['other_terrains']:5.1f}%"
     spin = "" if row.get("spinning") is None else f" | spinning {100 * row['spinning']:5.1f}%"
-    return (f"it {row['iteration']:6d} | {steps} | mean {100 * row['step_mean']:5.1f}%{other}"
+    sources = row.get("averaged_from")
+    label = f"it {row['iteration']:6d}" if not sources else \
+        f"it {row['iteration']:6d} (mean of {len(sources)}: {sources[0]}-{sources[-1]})"
+    return (f"{label} | {steps} | mean {100 * row['step_mean']:5.1f}%{other}"
             f"{spin} | {row['wall_s']} s")
 
 
 def run(args) -> int:
     from ascento_train.export import export_checkpoint
 
+    if args.average < 1:
+        print(f"ascento select: --average {args.average}: must be at least 1", file=sys.stderr)
+        return 2
     snapshots = find_snapshots(args.run_dir, args.since, args.every)
     if not snapshots:
         print(f"ascento select: no snapshots in {args.run_dir}/snapshots (set "
               f"run.snapshot_every_iterations) and no checkpoint.pt", file=sys.stderr)
         return 2
     heights = tuple(args.heights) if args.heights else DEFAULT_HEIGHTS_M
+    if args.average > 1:
+        snapshots = averaged_snapshots(args.run_dir, snapshots, args.average)
+        if not snapshots:
+            print(f"ascento select: --average {args.average}: no snapshot from --since "
+                  f"{args.since} on has {args.average - 1} snapshots before it", file=sys.stderr)
+            return 2
     rows = []
     for iteration, path in snapshots:
         result = evaluate_snapshot(path, args.trials, args.seed, heights, not args.no_other,
                                    args.low_base_support_reach_m, args.hold_first_s,
                                    args.hold_keeps_stair_mode)
         rows.append(summarize(iteration, path, result))
+        if args.average > 1:
+            rows[-1]["averaged_from"] = load_sources(path)
         if not args.json:
             print(format_row(rows[-1]), flush=True)
     best = pick_best(rows, args.min_other, args.max_spinning)
@@ -120,7 +165,7 @@ def run(args) -> int:
     out = {"run_dir": str(args.run_dir), "trials": args.trials, "seed": args.seed,
            "hold_first_s": args.hold_first_s, "hold_keeps_stair_mode": args.hold_keeps_stair_mode,
            "heights_m": list(heights), "min_other": args.min_other,
-           "max_spinning": args.max_spinning, "rows": rows, "best": best,
+           "max_spinning": args.max_spinning, "average": args.average, "rows": rows, "best": best,
            "exported_to": str(args.export_best) if best is not None and args.export_best else None}
     if args.json:
         print(json.dumps(out))
@@ -148,6 +193,9 @@ def add_parser(subparsers) -> None:
                         "cell of an eligible snapshot")
     parser.add_argument("--since", type=int, default=0, help="first iteration considered")
     parser.add_argument("--every", type=int, default=1, help="every N-th snapshot only")
+    parser.add_argument("--average", type=int, default=1,
+                        help="evaluate the weight average of each snapshot and the N - 1 "
+                        "before it (1: the snapshots themselves)")
     parser.add_argument("--export-best", type=Path, default=None,
                         help="export the best snapshot into this folder")
     parser.set_defaults(func=run)
