@@ -238,3 +238,20 @@ def test_the_shipped_DEFAULT_names_a_shipped_actor():
     from ascento_bringup.actors import DEFAULT_FILE, actors_dir
     assert (actors_dir() / DEFAULT_FILE).is_file()
     assert default_actor().folder.name == (actors_dir() / DEFAULT_FILE).read_text().strip()
+
+
+def test_the_shipped_DEFAULT_actor_does_not_spin_by_its_recorded_evaluation():
+    """What ``./run demo`` and ``./run bringup`` run must not turn in place (docs/training.md,
+    "Known defect": every actor up to v9 spins at ~14 rad/s): its metadata's evaluation of the
+    paper's protocol measures the spin in every cell, and no cell has more than 1 % of trials
+    with a mean |yaw rate| above 2 rad/s."""
+    import json
+
+    metadata = json.loads((default_actor().folder / "metadata.json").read_text())
+    cells = metadata["evaluation"]["cells"]
+    assert cells, "the DEFAULT actor ships without an evaluation"
+    unmeasured = [c["terrain"] for c in cells if "spinning_rate" not in c]
+    assert not unmeasured, f"cells without a spin measurement: {unmeasured}"
+    spinning = {(c["terrain"], c.get("height_m"), c["stair_mode"]): c["spinning_rate"]
+                for c in cells if c["spinning_rate"] > 0.01}
+    assert not spinning, f"cells with more than 1 % spinning trials: {spinning}"
