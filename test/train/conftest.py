@@ -17,3 +17,13 @@ def small_config(**overrides):
 @pytest.fixture
 def config():
     return small_config()
+
+
+def train_with_snapshots(tmp_path_factory, max_iterations: int, snapshot_every: int):
+    """A small run's folder with a snapshot every ``snapshot_every`` iterations."""
+    from ascento_train.train import train
+
+    run_dir = tmp_path_factory.mktemp("run")
+    train(small_config(run={"max_iterations": max_iterations,
+                            "snapshot_every_iterations": snapshot_every}), run_dir, quiet=True)
+    return run_dir

@@ -9,9 +9,9 @@ import torch
 from ascento_train.average import (AverageError, average_checkpoints, average_state_dicts,
                                    write_average)
 from ascento_train.export import export_checkpoint, load_exported
-from ascento_train.train import load_checkpoint, train
+from ascento_train.train import load_checkpoint
 
-from conftest import small_config
+from conftest import train_with_snapshots
 
 
 def normalizer_state(mean, var, count):
@@ -37,10 +37,7 @@ def test_floats_are_averaged_the_std_comes_from_the_mean_variance_and_counts_fro
 
 @pytest.fixture(scope="module")
 def run_with_snapshots(tmp_path_factory):
-    run_dir = tmp_path_factory.mktemp("run")
-    train(small_config(run={"max_iterations": 4, "snapshot_every_iterations": 1}), run_dir,
-          quiet=True)
-    return run_dir
+    return train_with_snapshots(tmp_path_factory, max_iterations=4, snapshot_every=1)
 
 
 def snapshot(run_dir, iteration):

@@ -6,9 +6,8 @@ import pytest
 
 from ascento_train.export import load_exported
 from ascento_train.snapshots import find_snapshots, pick_best
-from ascento_train.train import train
 
-from conftest import small_config
+from conftest import train_with_snapshots
 
 
 def row(iteration, step_mean, other):
@@ -37,10 +36,7 @@ def test_pick_best_breaks_a_tie_towards_the_later_iteration_and_allows_unmeasure
 
 @pytest.fixture(scope="module")
 def run_with_snapshots(tmp_path_factory):
-    run_dir = tmp_path_factory.mktemp("run")
-    train(small_config(run={"max_iterations": 3, "snapshot_every_iterations": 2}), run_dir,
-          quiet=True)
-    return run_dir
+    return train_with_snapshots(tmp_path_factory, max_iterations=3, snapshot_every=2)
 
 
 def test_a_run_keeps_every_nth_iteration_and_select_finds_them_with_the_latest(run_with_snapshots):
