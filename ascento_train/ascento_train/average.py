@@ -17,7 +17,7 @@ sources under ``averaged_from`` (iteration and SHA-256 of each), and ``ascento e
 that record into the actor's metadata.
 
 Snapshots that do not share one observation contract, critic size or network shapes are refused
-(an average across layouts is meaningless), as is an average of fewer than one checkpoint.
+(an average across layouts is meaningless), as are an empty list and a repeated iteration.
 """
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ import torch
 
 NETWORKS = ("actor_state_dict", "critic_state_dict")
 # rsl_rl's EmpiricalNormalization buffers, prefixed by the model's attribute name.
-NORMALIZER_VAR, NORMALIZER_STD, NORMALIZER_COUNT = "_var", "_std", "count"
+NORMALIZER_VAR, NORMALIZER_STD = "_var", "_std"
 
 
 class AverageError(ValueError):
