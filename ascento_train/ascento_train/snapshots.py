@@ -93,15 +93,16 @@ AVERAGES_DIR = "averages"
 
 
 def averaged_snapshots(run_dir: Path, candidates: list[tuple[int, Path]], window: int
-                       ) -> list[tuple[int, Path]]:
+                       ) -> tuple[list[tuple[int, Path]], dict[int, list[int]]]:
     """For each candidate snapshot, the weight average of it and the ``window - 1`` snapshots
-    of the run before it, written under ``run_dir/averages``; candidates without that many
-    predecessors are left out (and said so on stderr)."""
+    of the run before it, written under ``run_dir/averages``, and the iterations each average
+    is made of; candidates without that many predecessors are left out (and said so on
+    stderr)."""
     from ascento_train.average import write_average
 
     everything = find_snapshots(run_dir)
     position = {iteration: k for k, (iteration, _) in enumerate(everything)}
-    out = []
+    out, sources = [], {}
     for iteration, _ in candidates:
         k = position[iteration]
         if k + 1 < window:
@@ -109,15 +110,10 @@ def averaged_snapshots(run_dir: Path, candidates: list[tuple[int, Path]], window
                   f"--average {window} needs {window - 1}; skipped", file=sys.stderr)
             continue
         target = Path(run_dir) / AVERAGES_DIR / f"average{window}_{iteration:06d}.pt"
-        write_average([p for _, p in everything[k + 1 - window:k + 1]], target)
+        body = write_average([p for _, p in everything[k + 1 - window:k + 1]], target)
         out.append((iteration, target))
-    return out
-
-
-def load_sources(path: Path) -> list[int]:
-    from ascento_train.train import load_checkpoint
-
-    return [int(s["iteration"]) for s in load_checkpoint(path).get("averaged_from", [])]
+        sources[iteration] = [int(s["iteration"]) for s in body["averaged_from"]]
+    return out, sources
 
 
 def format_row(row: dict) -> str:
@@ -143,8 +139,9 @@ def run(args) -> int:
               f"run.snapshot_every_iterations) and no checkpoint.pt", file=sys.stderr)
         return 2
     heights = tuple(args.heights) if args.heights else DEFAULT_HEIGHTS_M
+    sources = {}
     if args.average > 1:
-        snapshots = averaged_snapshots(args.run_dir, snapshots, args.average)
+        snapshots, sources = averaged_snapshots(args.run_dir, snapshots, args.average)
         if not snapshots:
             print(f"ascento select: --average {args.average}: no snapshot from --since "
                   f"{args.since} on has {args.average - 1} snapshots before it", file=sys.stderr)
@@ -155,8 +152,8 @@ def run(args) -> int:
                                    args.low_base_support_reach_m, args.hold_first_s,
                                    args.hold_keeps_stair_mode)
         rows.append(summarize(iteration, path, result))
-        if args.average > 1:
-            rows[-1]["averaged_from"] = load_sources(path)
+        if iteration in sources:
+            rows[-1]["averaged_from"] = sources[iteration]
         if not args.json:
             print(format_row(rows[-1]), flush=True)
     best = pick_best(rows, args.min_other, args.max_spinning)
