@@ -1,5 +1,5 @@
 # Overlaid after stairs_anneal.yaml: the same anneal with the sampling-std floor held at 0.15
-# instead of 0.12. Not yet trained with (2026-12-20).
+# instead of 0.12. Trained with in runs/a17 (2026-12-20): it slid as well (docs/training.md).
 # Why: runs/a16 (ascento_stairs_v10 resumed with stairs_anneal.yaml, docs/training.md) slid
 # while the learned action std fell from 0.146 to the 0.12 floor (iterations 9700-10400): 14 cm
 # from 62.0 to 49.0 %, 22 cm from 16.3 to 4.0 % (300 trials, stair mode on), and it stayed there
