@@ -1,5 +1,6 @@
 # Overlaid after stairs_risk.yaml (and the anneal overlays): no one-off fall penalty, as in the
-# paper (its reward table lists none) and legged_gym's default. Not yet trained with (2026-12-20).
+# paper (its reward table lists none) and legged_gym's default. Trained with in runs/a20
+# (2026-12-20, 9601-10336 only): it slid as fast as runs/a19 (docs/training.md).
 # Why: v10 resumed with the anneal slid in four runs whatever its knobs (runs/a16-a19: std floor
 # 0.12 or 0.15, KL target 0.005 or 0.01, 48 or 24 steps per env; docs/training.md), and in each
 # the stairs columns' curriculum level and the training's fall fraction fell together
