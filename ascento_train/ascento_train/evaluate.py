@@ -259,6 +259,14 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
     torch.set_num_threads(1)
     policy, contract = load_exported(policy_dir)
     config = evaluation_config(contract, low_base_support_reach_m)
+    stair_mode_note = None
+    if trained_without_stair_mode(contract) and True in stair_modes:
+        # Its network saw stair_mode = 0 only, so a 1 measures nothing it was trained for
+        # (trained from scratch, its normalizer's variance of the term is ~0 and a 1 would
+        # enter as ~1/eps). Its off cells are its own conditions.
+        stair_modes = tuple(m for m in stair_modes if not m) or (False,)
+        stair_mode_note = ("trained with stair_mode always 0 (ablation no_bool): evaluated "
+                           "with stair mode off only")
     cells = []
     for mode in stair_modes:
         for h in heights:
@@ -275,7 +283,14 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
             "seed": seed, "success_radius_m": config.task.success_radius_m,
             "low_base_support_reach_m": config.task.low_base_support_reach_m,
             "hold_first_s": float(hold_first_s),
-            "hold_keeps_stair_mode": bool(hold_keeps_stair_mode), "cells": cells}
+            "hold_keeps_stair_mode": bool(hold_keeps_stair_mode),
+            "stair_mode_note": stair_mode_note, "cells": cells}
+
+
+def trained_without_stair_mode(contract) -> bool:
+    """Whether the actor was trained with the ablation "no bool" (stair_mode always 0)."""
+    recorded = contract.training.get("config") if isinstance(contract.training, dict) else None
+    return bool(((recorded or {}).get("ablation") or {}).get("no_bool"))
 
 
 def markdown_table(result: dict, name: str = "") -> str:
@@ -304,6 +319,9 @@ def markdown_table(result: dict, name: str = "") -> str:
                  "* = higher than the paper trained on (the paper's mark; how far this actor's "
                  "own stairs curriculum got is in its training record, docs/training.md). "
                  "Paper rows: the paper's Ascento results (Isaac Gym, 5k iterations x 4096 robots).")
+    if result.get("stair_mode_note"):
+        lines.append(f"This actor was {result['stair_mode_note']}; compare its bool off row with "
+                     "the paper's no bool (ablation) row.")
     outcome_cells = [c for c in result["cells"] if "reached_riser_rate" in c]
     if outcome_cells:
         lines += ["", "Where the step trials end (% of trials; `ascento_train.evaluate.step_outcomes`):", "",
@@ -454,6 +472,8 @@ def run(args) -> int:
     except (ContractError, FileNotFoundError, ValueError) as error:
         print(f"ascento eval: {error}", file=sys.stderr)
         return 2
+    if result["stair_mode_note"]:
+        print(f"[eval] {args.policy}: {result['stair_mode_note']}", file=sys.stderr)
     hold_first = args.hold_first_s > 0.0
     if not args.no_write:
         write_outputs(args.policy, result, Path(args.policy).name,

@@ -5,7 +5,8 @@ iteration 12446 67.4 % at 14 cm, iteration 12656 58.0 %, 500 trials each), so th
 checkpoint is not the actor to ship. With ``run.snapshot_every_iterations`` the run keeps
 ``snapshots/checkpoint_<iter>.pt``; this command exports each one (to a temporary folder, as
 ``ascento export`` does), runs the paper's protocol on the chosen cells (default: single steps of
-14 / 18 / 22 cm with stair mode on, "other terrains" with stair mode on, 500 trials each) and
+14 / 18 / 22 cm with stair mode on, "other terrains" with stair mode on, 500 trials each;
+stair mode off for a run of the ablation "no bool", which never saw it on) and
 prints one row per snapshot. The best is the highest mean success over the step cells among the
 snapshots whose other-terrains success is at least ``--min-other`` (target 1 of the training
 issue: 95 %) and whose cells have at most ``--max-spinning`` (10 %) spinning trials (mean |yaw
@@ -59,6 +60,7 @@ def summarize(iteration: int, path: Path, result: dict) -> dict:
             # to v9 spin in place); None for results recorded before the metric.
             "spinning": max((c["spinning_rate"] for c in result["cells"] if "spinning_rate" in c),
                             default=None),
+            "stair_mode": sorted({bool(c["stair_mode"]) for c in result["cells"]}),
             "wall_s": round(sum(c["wall_s"] for c in result["cells"]), 1)}
 
 
@@ -152,6 +154,9 @@ def run(args) -> int:
                                    args.low_base_support_reach_m, args.hold_first_s,
                                    args.hold_keeps_stair_mode)
         rows.append(summarize(iteration, path, result))
+        if result.get("stair_mode_note") and not args.json:
+            print(f"[select] iteration {iteration}: {result['stair_mode_note']}",
+                  file=sys.stderr, flush=True)
         if iteration in sources:
             rows[-1]["averaged_from"] = sources[iteration]
         if not args.json:

@@ -90,6 +90,29 @@ def test_protocol_runs_an_actor_trained_with_column_weights(tmp_path):
     assert [c["trials"] for c in result["cells"]] == [4, 4]
 
 
+def test_an_actor_trained_without_stair_mode_is_evaluated_with_it_off_only(tmp_path):
+    # Ablation "no bool": stair_mode was always 0 in training, so an "on" cell would feed a
+    # value its network never saw; the protocol runs its off cells and says so.
+    from ascento_core.paths import config_file
+    from ascento_train.config import load_train_config
+
+    export_random_actor(tmp_path)
+    trained = load_train_config(overlays=[config_file("ascento_train", "ablation_no_bool.yaml")])
+    metadata = json.loads((tmp_path / "metadata.json").read_text())
+    metadata["training"] = {**(metadata.get("training") or {}), "config": trained.to_dict()}
+    (tmp_path / "metadata.json").write_text(json.dumps(metadata))
+    result = run_protocol(tmp_path, trials=4, heights=(0.14,), include_other=False)
+    assert [c["stair_mode"] for c in result["cells"]] == [False]
+    assert "ablation no_bool" in result["stair_mode_note"]
+    table = markdown_table(result, "no_bool")
+    assert "| bool on | - | - |" in table and "compare its bool off row" in table
+    # A normally trained actor keeps both modes and no note.
+    export_random_actor(tmp_path / "plain")
+    plain = run_protocol(tmp_path / "plain", trials=4, heights=(0.14,), include_other=False)
+    assert [c["stair_mode"] for c in plain["cells"]] == [True, False]
+    assert plain["stair_mode_note"] is None
+
+
 def test_step_outcomes_classify_hand_built_trials():
     h = 0.14
     success = np.array([True, False, False, False, False])
