@@ -161,11 +161,11 @@ def write_outputs(rows: list[dict], out_dir: Path, reference_label: str,
     (out_dir / "compare.md").write_text(markdown_table(rows, reference_label, candidate_label)
                                         + "\n")
     x = np.array([row["iterations_since_fork"] for row in rows], dtype=np.float64)
-    # Colours follow curve.COLORS: reference success, candidate success, reference level,
-    # candidate level (levels as a fraction of the top level).
+    # Colours follow curve.COLORS: the reference in blues (success dark, level light), the
+    # candidate in orange (success) and green (level); levels as a fraction of the top level.
     series = [np.array([row["reference_stairs_success"] for row in rows]),
-              np.array([row["candidate_stairs_success"] for row in rows]),
               np.array([row["reference_stairs_level"] for row in rows]) / top_level,
+              np.array([row["candidate_stairs_success"] for row in rows]),
               np.array([row["candidate_stairs_level"] for row in rows]) / top_level]
     write_png_lines(out_dir / "compare.png", x, series)
 
@@ -182,9 +182,9 @@ def run(args) -> int:
     if args.out is not None:
         write_outputs(rows, args.out, args.reference_label, args.candidate_label,
                       args.stairs_top_level)
-        print(f"wrote {args.out}/compare.csv, compare.md, compare.png (lines: {args.reference_label} "
-              f"stairs success, {args.candidate_label} stairs success, their stairs levels / "
-              f"{args.stairs_top_level})")
+        print(f"wrote {args.out}/compare.csv, compare.md, compare.png (stairs success and "
+              f"stairs level / {args.stairs_top_level}: {args.reference_label} dark and light "
+              f"blue, {args.candidate_label} orange and green)")
     return 0
 
 

@@ -32,6 +32,7 @@ PAPER_ASCENTO = {  # Table "Simulation Results for Step Climbing", Ascento rows,
     "bool on": [87.6, 82.3, 69.4, 31.4, 1.4, 97.7],
     "bool off": [23.2, 18.6, 9.6, 0.1, 0.0, 98.1],
 }
+PAPER_ASCENTO_NO_BOOL = [87.9, 82.5, 47.9, 4.4, 0.0, 62.5]  # the same table, "no bool" ablation
 # A step trial's base is "on top" once it has risen by this share of the step.
 ON_TOP_FRACTION = 0.7
 TRAINED_MAX_STEP_M = 0.22  # heights above this are marked * (higher than trained on, as in the paper)
@@ -307,7 +308,10 @@ def markdown_table(result: dict, name: str = "") -> str:
         other = next((c for c in result["cells"] if c["stair_mode"] == mode and c["height_m"] is None), None)
         row.append("-" if other is None else f"{100 * other['success_rate']:.1f}")
         lines.append("| " + " | ".join(row) + " |")
-    for label, values in PAPER_ASCENTO.items():
+    paper_rows = dict(PAPER_ASCENTO)
+    if result.get("stair_mode_note"):
+        paper_rows["no bool (ablation)"] = PAPER_ASCENTO_NO_BOOL
+    for label, values in paper_rows.items():
         # The paper's columns for the heights this table has (a --heights subset), then other.
         paper = {round(h, 3): v for h, v in zip(STEP_HEIGHTS_M, values[:-1])}
         row = [f"{paper[round(h, 3)]:.1f}" if round(h, 3) in paper else "-" for h in heights]

@@ -106,11 +106,13 @@ def test_an_actor_trained_without_stair_mode_is_evaluated_with_it_off_only(tmp_p
     assert "ablation no_bool" in result["stair_mode_note"]
     table = markdown_table(result, "no_bool")
     assert "| bool on | - | - |" in table and "compare its bool off row" in table
+    assert "| paper, no bool (ablation) | 87.9 | 62.5 |" in table
     # A normally trained actor keeps both modes and no note.
     export_random_actor(tmp_path / "plain")
     plain = run_protocol(tmp_path / "plain", trials=4, heights=(0.14,), include_other=False)
     assert [c["stair_mode"] for c in plain["cells"]] == [True, False]
     assert plain["stair_mode_note"] is None
+    assert "no bool (ablation)" not in markdown_table(plain, "plain")
 
 
 def test_step_outcomes_classify_hand_built_trials():
