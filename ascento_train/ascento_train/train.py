@@ -176,17 +176,22 @@ def load_checkpoint(path: Path) -> dict:
     return torch.load(path, map_location="cpu", weights_only=False)
 
 
-def check_resume_compatible(checkpoint: dict, env, path: Path) -> None:
+def check_resume_compatible(checkpoint: dict, env, path: Path, fresh_critic: bool = False) -> None:
     if checkpoint.get("observation_terms") != observation_layout():
         raise ConfigError(f"{path}: the checkpoint's observation layout differs from this "
                           "code's contract; it cannot be resumed")
-    if checkpoint.get("critic_size") != env.critic_size:
+    if checkpoint.get("critic_size") != env.critic_size and not fresh_critic:
         raise ConfigError(f"{path}: critic input size {checkpoint.get('critic_size')} differs "
-                          f"from this config's {env.critic_size} (ablation switches changed?)")
+                          f"from this config's {env.critic_size} (ablation switches changed? "
+                          f"--fresh-critic keeps the actor and starts a new critic)")
 
 
 def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
-          iterations: int | None = None, quiet: bool = False) -> dict:
+          iterations: int | None = None, quiet: bool = False,
+          fresh_critic: bool = False) -> dict:
+    """``fresh_critic`` (with ``resume``): keep the checkpoint's actor, curriculum and
+    bookkeeping, start the critic and the optimizer anew (a fork into the ablation "no
+    privileged info", whose critic has other inputs)."""
     from ascento_train.env import AscentoStairEnv
 
     torch.set_num_threads(config.run.torch_threads)
@@ -200,8 +205,14 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
     state = {"iteration": 0, "env_steps": 0, "wall_time_s": 0.0}
     if resume is not None:
         checkpoint = load_checkpoint(resume)
-        check_resume_compatible(checkpoint, env, resume)
-        alg.load(checkpoint, None, strict=True)
+        check_resume_compatible(checkpoint, env, resume, fresh_critic)
+        if fresh_critic:
+            alg.load(checkpoint, {"actor": True}, strict=True)
+            print(f"[train] --fresh-critic: the actor from {resume}, a new critic "
+                  f"({env.critic_size} inputs; the checkpoint's had "
+                  f"{checkpoint.get('critic_size')}) and a new optimizer", flush=True)
+        else:
+            alg.load(checkpoint, None, strict=True)
         env.curriculum.load_state_dict(checkpoint["curriculum"])
         if env.curriculum.resized_on_load:
             saved, now = env.curriculum.resized_on_load
@@ -386,6 +397,9 @@ def run(args) -> int:
     if args.check_config:
         print(json.dumps(config.to_dict()))
         return 0
+    if args.fresh_critic and not args.resume:
+        print("ascento train: --fresh-critic needs --resume", file=sys.stderr)
+        return 2
     run_dir = Path(args.run_dir or Path("runs") / config.name)
     resume = None
     if args.resume:
@@ -397,7 +411,7 @@ def run(args) -> int:
                 print(f"ascento train: --resume {resume}: no such file", file=sys.stderr)
                 return 2
     try:
-        result = train(config, run_dir, resume, quiet=args.quiet)
+        result = train(config, run_dir, resume, quiet=args.quiet, fresh_critic=args.fresh_critic)
     except ConfigError as error:
         print(f"ascento train: {error}", file=sys.stderr)
         return 2
@@ -426,6 +440,9 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--run-dir", type=Path, default=None, help="default runs/<name>")
     parser.add_argument("--resume", default=None,
                         help="checkpoint to resume from, or 'auto' (run dir's, if any)")
+    parser.add_argument("--fresh-critic", action="store_true",
+                        help="with --resume: keep the actor, curriculum and counts, start a new "
+                        "critic and optimizer (a fork into --ablation no_privileged)")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     parser.add_argument("--check-config", action="store_true",
                         help="validate the configuration, print it as JSON and exit")

@@ -106,3 +106,30 @@ def test_resume_switches_reward_2_per_column_and_refuses_to_switch_back(tmp_path
     with pytest.raises(ValueError, match="rewards.pos_bias_per_column"):
         train(small_config(run={"max_iterations": 4}), tmp_path / "run", resume=checkpoint,
               quiet=True)
+
+
+def test_fresh_critic_forks_a_checkpoint_into_the_no_privileged_ablation(tmp_path, capsys):
+    import pytest
+    from ascento_core.config import ConfigError
+
+    train(small_config(), tmp_path / "main", quiet=True)
+    checkpoint = tmp_path / "main" / "checkpoint.pt"
+    main = load_checkpoint(checkpoint)
+    no_privileged = small_config(ablation={"no_privileged": True}, run={"max_iterations": 3})
+    with pytest.raises(ConfigError, match="critic input size 226 differs.*--fresh-critic"):
+        train(no_privileged, tmp_path / "fork", resume=checkpoint, quiet=True)
+    # Ends at the iteration the checkpoint was at (2): the fork is saved without an update,
+    # so its actor is the checkpoint's and its critic a new one of 27 inputs.
+    train(small_config(ablation={"no_privileged": True}, run={"max_iterations": 2}),
+          tmp_path / "fork", resume=checkpoint, quiet=True, fresh_critic=True)
+    assert "--fresh-critic: the actor from" in capsys.readouterr().out
+    fork = load_checkpoint(tmp_path / "fork" / "checkpoint.pt")
+    assert fork["critic_size"] == 27 and fork["iter"] == 2
+    assert fork["env_steps"] == main["env_steps"]
+    for key, value in main["actor_state_dict"].items():
+        assert torch.equal(fork["actor_state_dict"][key], value), key
+    assert fork["critic_state_dict"]["mlp.0.weight"].shape[1] == 27
+    # and it trains on from there
+    resumed = train(no_privileged, tmp_path / "fork", resume=tmp_path / "fork" / "checkpoint.pt",
+                    quiet=True)
+    assert resumed["iteration"] == 3
