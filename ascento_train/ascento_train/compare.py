@@ -35,7 +35,6 @@ class CompareError(ValueError):
 @dataclass
 class Curve:
     """One run's compared quantities per logged iteration (NaN where nothing was logged)."""
-    label: str
     iterations_since_fork: np.ndarray
     env_steps_since_fork: np.ndarray
     values: dict[str, np.ndarray]
@@ -48,7 +47,7 @@ def _column_mean(data: np.ndarray, indices: list[int]) -> np.ndarray:
     return np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
 
 
-def curve_since_fork(path: Path, fork_iteration: int, label: str) -> Curve:
+def curve_since_fork(path: Path, fork_iteration: int) -> Curve:
     header, data = read_progress(Path(path))
     for name in ("iteration", "env_steps", "fall_fraction"):
         if name not in header:
@@ -78,8 +77,7 @@ def curve_since_fork(path: Path, fork_iteration: int, label: str) -> Curve:
         fork_steps = steps[np.flatnonzero(iterations <= fork_iteration)[-1]]
     after = iterations > fork_iteration
     data = data[after]
-    return Curve(label=label,
-                 iterations_since_fork=data[:, header.index("iteration")] - fork_iteration,
+    return Curve(iterations_since_fork=iterations[after] - fork_iteration,
                  env_steps_since_fork=steps[after] - fork_steps,
                  values={"stairs_success": _column_mean(data, stairs_success),
                          "stairs_level": _column_mean(data, stairs_level),
@@ -172,8 +170,8 @@ def write_outputs(rows: list[dict], out_dir: Path, reference_label: str,
 
 def run(args) -> int:
     try:
-        reference = curve_since_fork(args.reference, args.reference_fork, args.reference_label)
-        candidate = curve_since_fork(args.candidate, args.candidate_fork, args.candidate_label)
+        reference = curve_since_fork(args.reference, args.reference_fork)
+        candidate = curve_since_fork(args.candidate, args.candidate_fork)
         rows = compare(reference, candidate, args.every)
     except (CompareError, FileNotFoundError) as error:
         print(f"ascento compare: {error}", file=sys.stderr)

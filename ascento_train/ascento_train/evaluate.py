@@ -226,7 +226,7 @@ def evaluation_config(contract, low_base_support_reach_m: float | None = None):
 
     current = load_train_config()
     protocol = current.task
-    recorded = contract.training.get("config") if isinstance(contract.training, dict) else None
+    recorded = recorded_training_config(contract)
     config = load_config(TrainConfig, recorded) if recorded else current
     # What counts as a fall is the protocol's, whatever the actor was trained with.
     config.task.max_tilt_rad = protocol.max_tilt_rad
@@ -288,10 +288,14 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
             "stair_mode_note": stair_mode_note, "cells": cells}
 
 
+def recorded_training_config(contract) -> dict | None:
+    """The training config recorded in the actor's metadata, if any."""
+    return contract.training.get("config") if isinstance(contract.training, dict) else None
+
+
 def trained_without_stair_mode(contract) -> bool:
     """Whether the actor was trained with the ablation "no bool" (stair_mode always 0)."""
-    recorded = contract.training.get("config") if isinstance(contract.training, dict) else None
-    return bool(((recorded or {}).get("ablation") or {}).get("no_bool"))
+    return bool(((recorded_training_config(contract) or {}).get("ablation") or {}).get("no_bool"))
 
 
 def markdown_table(result: dict, name: str = "") -> str:

@@ -46,8 +46,8 @@ def candidate(tmp_path):
 
 
 def test_bins_are_means_over_iterations_since_each_fork(reference, candidate):
-    ref = curve_since_fork(reference, 103, "main")
-    cand = curve_since_fork(candidate, 50, "no_bool")
+    ref = curve_since_fork(reference, 103)
+    cand = curve_since_fork(candidate, 50)
     assert list(ref.iterations_since_fork) == [1, 3, 5, 7]
     # env steps counted from the last logged row at or before the fork (102 -> 1020)
     assert list(ref.env_steps_since_fork) == [20, 40, 60, 80]
@@ -72,11 +72,11 @@ def test_bins_are_means_over_iterations_since_each_fork(reference, candidate):
 
 def test_a_fork_outside_the_log_or_a_too_short_overlap_is_refused(reference, candidate):
     with pytest.raises(CompareError, match="fork iteration 98 is outside"):
-        curve_since_fork(reference, 98, "main")
+        curve_since_fork(reference, 98)
     with pytest.raises(CompareError, match="fork iteration 111 is outside"):
-        curve_since_fork(reference, 111, "main")
-    ref = curve_since_fork(reference, 103, "main")
-    cand = curve_since_fork(candidate, 50, "no_bool")
+        curve_since_fork(reference, 111)
+    ref = curve_since_fork(reference, 103)
+    cand = curve_since_fork(candidate, 50)
     with pytest.raises(CompareError, match="fewer than --every 10"):
         compare(ref, cand, every=10)
 
@@ -85,7 +85,7 @@ def test_a_log_without_stairs_columns_is_refused(tmp_path):
     path = tmp_path / "flat.csv"
     path.write_text("iteration,env_steps,fall_fraction,success_0_slope\n1,10,0.1,0.5\n")
     with pytest.raises(CompareError, match="success_\\*_stairs"):
-        curve_since_fork(path, 1, "x")
+        curve_since_fork(path, 1)
 
 
 def test_cli_writes_table_csv_and_png(reference, candidate, tmp_path, capsys):
