@@ -3,8 +3,10 @@ exploded env is reset and counted while the others go on."""
 import json
 
 import numpy as np
+import pytest
 import torch
 
+from ascento_core.config import ConfigError
 from ascento_train.env import AscentoStairEnv
 from ascento_train.export import export_checkpoint, load_exported
 from ascento_train.train import load_checkpoint, train
@@ -93,8 +95,6 @@ def test_episode_yaw_rate_diagnostic_is_the_mean_absolute_base_yaw_rate():
 
 
 def test_resume_switches_reward_2_per_column_and_refuses_to_switch_back(tmp_path, capsys):
-    import pytest
-
     train(small_config(), tmp_path / "run", quiet=True)
     checkpoint = tmp_path / "run" / "checkpoint.pt"
     assert "per_column" not in load_checkpoint(checkpoint)["pos_bias"]
@@ -109,9 +109,6 @@ def test_resume_switches_reward_2_per_column_and_refuses_to_switch_back(tmp_path
 
 
 def test_fresh_critic_forks_a_checkpoint_into_the_no_privileged_ablation(tmp_path, capsys):
-    import pytest
-    from ascento_core.config import ConfigError
-
     train(small_config(), tmp_path / "main", quiet=True)
     checkpoint = tmp_path / "main" / "checkpoint.pt"
     main = load_checkpoint(checkpoint)
