@@ -33,6 +33,12 @@ PAPER_ASCENTO = {  # Table "Simulation Results for Step Climbing", Ascento rows,
     "bool off": [23.2, 18.6, 9.6, 0.1, 0.0, 98.1],
 }
 PAPER_ASCENTO_NO_BOOL = [87.9, 82.5, 47.9, 4.4, 0.0, 62.5]  # the same table, "no bool" ablation
+# The same table's ablation rows, keyed by the training config's `ablation` switches, so that
+# an ablated actor's table carries the row it is to be compared with.
+PAPER_ASCENTO_ABLATIONS = {
+    "no_bool": ("no bool (ablation)", PAPER_ASCENTO_NO_BOOL),
+    "no_privileged": ("no privileged info (ablation)", [0.0, 0.0, 0.0, 0.0, 0.0, 80.2]),
+}
 # A step trial's base is "on top" once it has risen by this share of the step.
 ON_TOP_FRACTION = 0.7
 TRAINED_MAX_STEP_M = 0.22  # heights above this are marked * (higher than trained on, as in the paper)
@@ -285,7 +291,8 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
             "low_base_support_reach_m": config.task.low_base_support_reach_m,
             "hold_first_s": float(hold_first_s),
             "hold_keeps_stair_mode": bool(hold_keeps_stair_mode),
-            "stair_mode_note": stair_mode_note, "cells": cells}
+            "stair_mode_note": stair_mode_note, "ablations": trained_ablations(contract),
+            "cells": cells}
 
 
 def recorded_training_config(contract) -> dict | None:
@@ -296,6 +303,12 @@ def recorded_training_config(contract) -> dict | None:
 def trained_without_stair_mode(contract) -> bool:
     """Whether the actor was trained with the ablation "no bool" (stair_mode always 0)."""
     return bool(((recorded_training_config(contract) or {}).get("ablation") or {}).get("no_bool"))
+
+
+def trained_ablations(contract) -> list[str]:
+    """The ablation switches that were on in the actor's recorded training config, sorted."""
+    switches = (recorded_training_config(contract) or {}).get("ablation") or {}
+    return sorted(name for name, on in switches.items() if on is True)
 
 
 def markdown_table(result: dict, name: str = "") -> str:
@@ -313,8 +326,12 @@ def markdown_table(result: dict, name: str = "") -> str:
         row.append("-" if other is None else f"{100 * other['success_rate']:.1f}")
         lines.append("| " + " | ".join(row) + " |")
     paper_rows = dict(PAPER_ASCENTO)
-    if result.get("stair_mode_note"):
-        paper_rows["no bool (ablation)"] = PAPER_ASCENTO_NO_BOOL
+    for ablation in result.get("ablations") or ():
+        if ablation not in PAPER_ASCENTO_ABLATIONS:
+            raise ValueError(f"result['ablations']: {ablation!r} has no row in the paper's table "
+                             f"(known: {sorted(PAPER_ASCENTO_ABLATIONS)})")
+        label, values = PAPER_ASCENTO_ABLATIONS[ablation]
+        paper_rows[label] = values
     for label, values in paper_rows.items():
         # The paper's columns for the heights this table has (a --heights subset), then other.
         paper = {round(h, 3): v for h, v in zip(STEP_HEIGHTS_M, values[:-1])}

@@ -107,12 +107,35 @@ def test_an_actor_trained_without_stair_mode_is_evaluated_with_it_off_only(tmp_p
     table = markdown_table(result, "no_bool")
     assert "| bool on | - | - |" in table and "compare its bool off row" in table
     assert "| paper, no bool (ablation) | 87.9 | 62.5 |" in table
+    assert result["ablations"] == ["no_bool"]
+    assert "no privileged info" not in table
     # A normally trained actor keeps both modes and no note.
     export_random_actor(tmp_path / "plain")
     plain = run_protocol(tmp_path / "plain", trials=4, heights=(0.14,), include_other=False)
     assert [c["stair_mode"] for c in plain["cells"]] == [True, False]
-    assert plain["stair_mode_note"] is None
+    assert plain["stair_mode_note"] is None and plain["ablations"] == []
     assert "no bool (ablation)" not in markdown_table(plain, "plain")
+
+
+def test_an_actor_trained_without_privileged_critic_gets_the_papers_ablation_row(tmp_path):
+    # Ablation "no privileged info" changes only the critic: both stair modes are evaluated,
+    # and the table carries the paper's row for that ablation (0 % on every step).
+    from ascento_core.paths import config_file
+    from ascento_train.config import load_train_config
+
+    export_random_actor(tmp_path)
+    trained = load_train_config(overlays=[config_file("ascento_train", "ablation_no_privileged.yaml")])
+    metadata = json.loads((tmp_path / "metadata.json").read_text())
+    metadata["training"] = {**(metadata.get("training") or {}), "config": trained.to_dict()}
+    (tmp_path / "metadata.json").write_text(json.dumps(metadata))
+    result = run_protocol(tmp_path, trials=4, heights=(0.14, 0.18), include_other=False)
+    assert [c["stair_mode"] for c in result["cells"]] == [True, True, False, False]
+    assert result["stair_mode_note"] is None and result["ablations"] == ["no_privileged"]
+    table = markdown_table(result, "no_privileged")
+    assert "| paper, no privileged info (ablation) | 0.0 | 0.0 | 80.2 |" in table
+    assert "no bool (ablation)" not in table
+    with pytest.raises(ValueError, match="'no_wheels' has no row"):
+        markdown_table({**result, "ablations": ["no_wheels"]})
 
 
 def test_step_outcomes_classify_hand_built_trials():
