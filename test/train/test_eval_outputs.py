@@ -74,18 +74,23 @@ def test_learning_curve_leaves_a_gap_where_an_iteration_logged_nothing():
     assert np.setdiff1d(np.arange(cols.min(), cols.max() + 1), cols).size > 0  # the gap
 
 
-def test_protocol_runs_an_actor_trained_with_column_weights(tmp_path):
-    # Regression: the recorded training config's six column weights met the cell's one column.
+def export_actor_trained_with(policy_dir, *overlays):
+    """A random actor whose metadata records a training config with these overlays."""
     from ascento_core.paths import config_file
     from ascento_train.config import load_train_config
 
-    export_random_actor(tmp_path)
-    trained = load_train_config(overlays=[config_file("ascento_train", "phase2_low_entropy.yaml"),
-                                          config_file("ascento_train", "stairs_focus.yaml")])
-    assert trained.terrain.column_env_weights
-    metadata = json.loads((tmp_path / "metadata.json").read_text())
+    export_random_actor(policy_dir)
+    trained = load_train_config(overlays=[config_file("ascento_train", o) for o in overlays])
+    metadata = json.loads((policy_dir / "metadata.json").read_text())
     metadata["training"] = {**(metadata.get("training") or {}), "config": trained.to_dict()}
-    (tmp_path / "metadata.json").write_text(json.dumps(metadata))
+    (policy_dir / "metadata.json").write_text(json.dumps(metadata))
+    return trained
+
+
+def test_protocol_runs_an_actor_trained_with_column_weights(tmp_path):
+    # Regression: the recorded training config's six column weights met the cell's one column.
+    trained = export_actor_trained_with(tmp_path, "phase2_low_entropy.yaml", "stairs_focus.yaml")
+    assert trained.terrain.column_env_weights
     result = run_protocol(tmp_path, trials=4, heights=(0.14,), include_other=False)
     assert [c["trials"] for c in result["cells"]] == [4, 4]
 
@@ -93,14 +98,7 @@ def test_protocol_runs_an_actor_trained_with_column_weights(tmp_path):
 def test_an_actor_trained_without_stair_mode_is_evaluated_with_it_off_only(tmp_path):
     # Ablation "no bool": stair_mode was always 0 in training, so an "on" cell would feed a
     # value its network never saw; the protocol runs its off cells and says so.
-    from ascento_core.paths import config_file
-    from ascento_train.config import load_train_config
-
-    export_random_actor(tmp_path)
-    trained = load_train_config(overlays=[config_file("ascento_train", "ablation_no_bool.yaml")])
-    metadata = json.loads((tmp_path / "metadata.json").read_text())
-    metadata["training"] = {**(metadata.get("training") or {}), "config": trained.to_dict()}
-    (tmp_path / "metadata.json").write_text(json.dumps(metadata))
+    export_actor_trained_with(tmp_path, "ablation_no_bool.yaml")
     result = run_protocol(tmp_path, trials=4, heights=(0.14,), include_other=False)
     assert [c["stair_mode"] for c in result["cells"]] == [False]
     assert "ablation no_bool" in result["stair_mode_note"]
@@ -120,14 +118,7 @@ def test_an_actor_trained_without_stair_mode_is_evaluated_with_it_off_only(tmp_p
 def test_an_actor_trained_without_privileged_critic_gets_the_papers_ablation_row(tmp_path):
     # Ablation "no privileged info" changes only the critic: both stair modes are evaluated,
     # and the table carries the paper's row for that ablation (0 % on every step).
-    from ascento_core.paths import config_file
-    from ascento_train.config import load_train_config
-
-    export_random_actor(tmp_path)
-    trained = load_train_config(overlays=[config_file("ascento_train", "ablation_no_privileged.yaml")])
-    metadata = json.loads((tmp_path / "metadata.json").read_text())
-    metadata["training"] = {**(metadata.get("training") or {}), "config": trained.to_dict()}
-    (tmp_path / "metadata.json").write_text(json.dumps(metadata))
+    export_actor_trained_with(tmp_path, "ablation_no_privileged.yaml")
     result = run_protocol(tmp_path, trials=4, heights=(0.14, 0.18), include_other=False)
     assert [c["stair_mode"] for c in result["cells"]] == [True, True, False, False]
     assert result["stair_mode_note"] is None and result["ablations"] == ["no_privileged"]
