@@ -130,8 +130,12 @@ CHILD = textwrap.dedent("""
 
 def sigint_child(mode: str, signals: int = 1):
     pytest.importorskip("rclpy")
+    # SIGINT at its default in the child, as in a terminal: a test run started in the background
+    # (`cmd &`, as CI harnesses do) inherits SIGINT ignored, and Python then installs no
+    # KeyboardInterrupt handler, so rclpy's chained handler only shuts the context down.
     child = subprocess.Popen([sys.executable, "-c", CHILD, mode], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True, env=os.environ.copy())
+                             stderr=subprocess.PIPE, text=True, env=os.environ.copy(),
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert child.stdout.readline().strip() == "spinning"
         for _ in range(signals):
@@ -161,19 +165,8 @@ def test_a_second_sigint_forces_a_loop_that_ignores_the_stop_flag():
 
 def test_without_init_ros_the_executor_logs_the_interrupt_as_fatal():
     # The control case: what init_ros exists for (if rclpy ever stops doing this, it can go).
-    # The SIGINT lands inside the busy callback almost always; on a loaded machine it can land
-    # between two callbacks, where rclpy ends the spin with ExternalShutdownException and logs
-    # nothing (once in a fresh-clone CI run, 2026-12-21). So up to three tries, each one of
-    # those two outcomes.
-    outcomes = []
-    for _ in range(3):
-        code, out, err = sigint_child("plain")
-        logged = "Exception in 'timers' callback" in err
-        assert logged or "ended by ExternalShutdownException" in out, out + err
-        outcomes.append(out + err)
-        if logged:
-            return
-    pytest.fail("of three SIGINTs none was logged as a callback exception (none landed in the callback, or rclpy no longer logs it):\n" + "\n".join(outcomes))
+    code, out, err = sigint_child("plain")
+    assert "Exception in 'timers' callback" in err, out + err
 
 
 def test_the_guard_reports_the_process_stop_flag():
