@@ -25,6 +25,7 @@ import numpy as np
 import torch
 
 from ascento_core.contract import ContractError
+from ascento_core.math3d import wrap_angle, yaw_from_quat
 from ascento_core.terrain import make_terrain
 
 STEP_HEIGHTS_M = (0.14, 0.18, 0.22, 0.26, 0.30)
@@ -115,6 +116,23 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
     # riser drive to ~0.35 m of it, back up 0.2-1 m and run out of the 6 s).
     max_retreat = np.zeros(trials)
     spawn_distance = (riser_x - env.spawn_xy[:, 0]) if riser_x is not None else None
+    # Per trial, for `--per-trial` and the goal-direction table: where the goal lay from the
+    # spawn (the goal after a hold, when there is one), and the distance left at each whole
+    # second after the go (how fast a trial closes in, not only where it ends).
+    start_goal_xy = np.where((env.go_step > 0)[:, None], env.pending_goal_xy, env.goal_xy)
+    start_to_goal = start_goal_xy - env.spawn_xy
+    start_goal_distance = np.linalg.norm(start_to_goal, axis=1)
+    spawn_yaw = yaw_from_quat(env.physics.qpos[:, 3:7])
+    start_goal_bearing = wrap_angle(np.arctan2(start_to_goal[:, 1], start_to_goal[:, 0]) - spawn_yaw)
+    progress_s = np.arange(1, int(round(config.task.episode_length_s)))
+    distance_at_s = np.full((trials, progress_s.size), np.nan)
+    path_length = np.zeros(trials)
+    # The last second's path (a robot that wanders near its goal vs one parked off it) and the
+    # goal heading's error on the last state (a goal heading fought against the goal position).
+    recent_steps = max(1, int(round(1.0 / env.dt)))
+    recent_path = np.zeros((recent_steps, trials))
+    heading_error = np.full(trials, np.nan)
+    last_xy = env.physics.qpos[:, :2].copy()
     t0 = time.monotonic()
     with torch.inference_mode():
         for _ in range(int(env.episode_steps.max())):
@@ -128,6 +146,19 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                 below_top = running & (last_rise < ON_TOP_FRACTION * height_m)
                 max_retreat = np.where(below_top, np.maximum(max_retreat, max_advance - advance),
                                        max_retreat)
+            running = np.isnan(result)
+            xy = env.physics.qpos[:, :2]
+            moved = np.where(running, np.linalg.norm(xy - last_xy, axis=1), 0.0)
+            path_length += moved
+            slot = (env.step_count % recent_steps, np.arange(trials))
+            recent_path[slot] = np.where(running, moved, recent_path[slot])
+            heading_error = np.where(running, wrap_angle(env.goal_yaw - yaw_from_quat(
+                env.physics.qpos[:, 3:7])), heading_error)
+            last_xy = xy.copy()
+            since_go_s = (env.step_count - env.go_step) * env.dt
+            for j, t in enumerate(progress_s):
+                now = running & (np.abs(since_go_s - t) < 0.5 * env.dt)
+                distance_at_s[now, j] = np.linalg.norm(env.goal_xy[now] - xy[now], axis=1)
             actions = torch.clamp(policy(obs), -clip, clip)
             obs_td, _, _, extras = env.step(actions)
             obs = obs_td["policy"]
@@ -163,7 +194,49 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
         trial_kinds = [terrains[level].kind for level in env.curriculum.levels]
         cell.update(rates_by_kind(trial_kinds, success, fell))
         cell.update(near_miss_outcomes(result, fell, bearing_error, config.task.success_radius_m))
+        cell.update(goal_direction_outcomes(start_goal_bearing, start_goal_distance, success,
+                                            fell, distance_at_s))
+    kinds = ([terrains[level].kind for level in env.curriculum.levels] if riser_x is None
+             else ["step"] * trials)
+    cell["per_trial"] = {
+        "kind": kinds, "level": env.curriculum.levels.astype(int).tolist(),
+        "start_goal_distance_m": start_goal_distance, "start_goal_bearing_rad": start_goal_bearing,
+        "final_distance_m": result, "success": success, "fell": fell, "cause": cause,
+        "final_bearing_error_rad": bearing_error, "yaw_rate_abs_mean_rad_s": yaw_rate,
+        "path_length_m": path_length, "last_second_path_m": recent_path.sum(axis=0),
+        "final_heading_error_rad": heading_error,
+        **{f"distance_at_{t}s_m": distance_at_s[:, j] for j, t in enumerate(progress_s)}}
     return cell
+
+
+# Goal-direction bins of an other-terrains cell, by |bearing of the goal from the spawn heading|:
+# ahead, beside, behind (rad). A wheeled biped drives along its heading only, so a goal beside
+# it needs a turn and one behind it a turn or reversing.
+GOAL_DIRECTION_BINS_RAD = (("ahead", 0.0, np.pi / 4), ("beside", np.pi / 4, 3 * np.pi / 4),
+                           ("behind", 3 * np.pi / 4, np.pi + 1e-9))
+
+
+def goal_direction_outcomes(start_goal_bearing_rad, start_goal_distance_m, success, fell,
+                            distance_at_s_m) -> dict:
+    """Success and fall rates of an other-terrains cell by where the goal lay from the spawn
+    (``GOAL_DIRECTION_BINS_RAD``), and the median distance still to go at each whole second of
+    the trial over the trials whose goal was at least 0.5 m away (NaN once a trial ended early:
+    those medians are over the trials still running). Found for: v10 with stair mode on stops
+    short on 14 % of other-terrains trials against 2 % with it off."""
+    bearing = np.abs(np.asarray(start_goal_bearing_rad, dtype=np.float64))
+    success, fell = np.asarray(success), np.asarray(fell)
+    by_direction = {}
+    for name, lo, hi in GOAL_DIRECTION_BINS_RAD:
+        m = (bearing >= lo) & (bearing < hi)
+        by_direction[name] = {"trials": int(m.sum()),
+                              "success_rate": float(success[m].mean()) if m.any() else None,
+                              "fall_rate": float(fell[m].mean()) if m.any() else None}
+    far = np.asarray(start_goal_distance_m) >= 0.5
+    remaining = np.asarray(distance_at_s_m, dtype=np.float64)[far]
+    medians = [float(np.nanmedian(col)) if np.isfinite(col).any() else None
+               for col in remaining.T]
+    return {"by_goal_direction": by_direction, "far_goal_trials": int(far.sum()),
+            "far_goal_distance_left_p50_m": medians}
 
 
 def near_miss_outcomes(final_distance_m, fell, final_bearing_error_rad, success_radius_m,
@@ -256,7 +329,11 @@ def evaluation_config(contract, low_base_support_reach_m: float | None = None):
 def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
                  heights=STEP_HEIGHTS_M, include_other: bool = True, stair_modes=(True, False),
                  progress=None, low_base_support_reach_m: float | None = None,
-                 hold_first_s: float = 0.0, hold_keeps_stair_mode: bool = False) -> dict:
+                 hold_first_s: float = 0.0, hold_keeps_stair_mode: bool = False,
+                 per_trial: list | None = None) -> dict:
+    """The protocol's cells for the exported actor in ``policy_dir``. ``per_trial``: a list
+    that gets one ``(cell summary, {column: per-trial values})`` pair per cell; the summaries
+    in the result never carry the per-trial values."""
     from ascento_train.export import load_exported
 
     if not hold_first_s >= 0.0:
@@ -286,6 +363,10 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
                                        seed, hold_first_s, hold_keeps_stair_mode))
             if progress:
                 progress(cells[-1])
+    for cell in cells:
+        table = cell.pop("per_trial")
+        if per_trial is not None:
+            per_trial.append((cell, table))
     return {"policy": str(policy_dir), "fingerprint": contract.fingerprint, "trials": trials,
             "seed": seed, "success_radius_m": config.task.success_radius_m,
             "low_base_support_reach_m": config.task.low_base_support_reach_m,
@@ -386,6 +467,23 @@ def markdown_table(result: dict, name: str = "") -> str:
                 lines.append(f"| {'on' if c['stair_mode'] else 'off'} | "
                              f"{100 * c['near_miss_rate']:.1f} | "
                              f"{'-' if bearing is None else f'{bearing:.2f}'} |")
+    direction_cells = [c for c in kind_cells if "by_goal_direction" in c]
+    if direction_cells:
+        names = [name for name, _, _ in GOAL_DIRECTION_BINS_RAD]
+        lines += ["", "Other terrains by where the goal lay from the spawn heading (success / fell, "
+                  "% of the bin's trials; ahead < 45 deg, beside 45-135 deg, behind > 135 deg), and "
+                  "the median distance left after each second, over the trials whose goal was at "
+                  "least 0.5 m away (cm; over the trials still running):", "",
+                  "| stair mode | " + " | ".join(names) + " | distance left at 1, 2, ... s (cm) |",
+                  "|" + "---|" * (2 + len(names))]
+        for c in direction_cells:
+            bins = c["by_goal_direction"]
+            left = ", ".join("-" if v is None else f"{100 * v:.0f}"
+                             for v in c["far_goal_distance_left_p50_m"])
+            lines.append(f"| {'on' if c['stair_mode'] else 'off'} | " + " | ".join(
+                "-" if bins[n]["success_rate"] is None else
+                f"{100 * bins[n]['success_rate']:.1f} / {100 * bins[n]['fall_rate']:.1f} "
+                f"({bins[n]['trials']})" for n in names) + f" | {left} |")
     cause_cells = [c for c in result["cells"] if "fall_causes" in c]
     if cause_cells:
         from ascento_train.env import TERMINATION_CAUSES
@@ -409,6 +507,38 @@ def markdown_table(result: dict, name: str = "") -> str:
             lines.append(f"| {where} | {'on' if c['stair_mode'] else 'off'} | "
                          f"{c['yaw_rate_abs_p50_rad_s']:.2f} | {100 * c['spinning_rate']:.1f} |")
     return "\n".join(lines) + "\n"
+
+
+def write_per_trial_csv(path: Path, per_trial: list) -> int:
+    """One CSV row per trial of every cell (``run_protocol(per_trial=...)``): the cell's
+    terrain, height and stair mode, then the trial's columns. Returns the number of rows."""
+    import csv
+
+    rows = 0
+    with open(path, "w", newline="") as handle:
+        writer = None
+        for cell, table in per_trial:
+            names = list(table)
+            if writer is None:
+                header = ["terrain", "height_m", "stair_mode", "trial"] + names
+                writer = csv.writer(handle)
+                writer.writerow(header)
+            elif names != header[4:]:
+                raise ValueError(f"per-trial columns differ between cells: {names} vs {header[4:]}")
+            for i in range(len(table[names[0]])):
+                values = []
+                for name in names:
+                    v = table[name][i]
+                    if isinstance(v, (bool, np.bool_)):
+                        values.append(int(v))
+                    elif isinstance(v, (float, np.floating)):
+                        values.append("" if not np.isfinite(v) else f"{float(v):.4f}")
+                    else:
+                        values.append(v)
+                writer.writerow([cell["terrain"], "" if cell["height_m"] is None else cell["height_m"],
+                                 int(cell["stair_mode"]), i] + values)
+                rows += 1
+    return rows
 
 
 def approach_columns(cell: dict) -> str:
@@ -488,15 +618,22 @@ def run(args) -> int:
                   file=sys.stderr, flush=True)
 
     heights = STEP_HEIGHTS_M if args.heights is None else tuple(args.heights)
+    per_trial = [] if args.per_trial is not None else None
     try:
+        if args.per_trial is not None and not args.per_trial.parent.is_dir():
+            raise FileNotFoundError(f"--per-trial: no folder {args.per_trial.parent}")
         result = run_protocol(args.policy, args.trials, args.seed, heights,
                               include_other=not args.no_other, progress=progress,
                               low_base_support_reach_m=args.low_base_support_reach_m,
                               hold_first_s=args.hold_first_s,
-                              hold_keeps_stair_mode=args.hold_keeps_stair_mode)
+                              hold_keeps_stair_mode=args.hold_keeps_stair_mode,
+                              per_trial=per_trial)
     except (ContractError, FileNotFoundError, ValueError) as error:
         print(f"ascento eval: {error}", file=sys.stderr)
         return 2
+    if per_trial is not None:
+        rows = write_per_trial_csv(args.per_trial, per_trial)
+        print(f"[eval] {rows} trials written to {args.per_trial}", file=sys.stderr)
     if result["stair_mode_note"]:
         print(f"[eval] {args.policy}: {result['stair_mode_note']}", file=sys.stderr)
     hold_first = args.hold_first_s > 0.0
@@ -547,4 +684,7 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--no-write", action="store_true", help="do not write eval.* files")
     parser.add_argument("--record", action="store_true",
                         help="also store the results in metadata.json's evaluation record")
+    parser.add_argument("--per-trial", type=Path, default=None, metavar="CSV",
+                        help="also write one row per trial (goal direction and distance at the "
+                        "spawn, distance left after each second, path length, end state)")
     parser.set_defaults(func=run)

@@ -6,8 +6,9 @@ import pytest
 
 from ascento_train.env import TERMINATION_CAUSES
 from ascento_train.curve import COLORS, render_lines, write_learning_curve
-from ascento_train.evaluate import (approach_outcomes, markdown_table, near_miss_outcomes,
-                                     rates_by_kind, run_protocol, step_outcomes, write_outputs)
+from ascento_train.evaluate import (approach_outcomes, goal_direction_outcomes, markdown_table,
+                                     near_miss_outcomes, rates_by_kind, run_protocol,
+                                     step_outcomes, write_outputs, write_per_trial_csv)
 from ascento_train.export import export_random_actor
 
 
@@ -200,3 +201,79 @@ def test_approach_outcomes_count_run_ups_and_split_the_spawn_range():
     assert got["spawn_split_m"] == 0.65
     none_backed = approach_outcomes(success, np.zeros(4), spawn, (0.3, 1.0))
     assert none_backed["backed_off_rate"] == 0.0 and none_backed["backed_off_success_rate"] is None
+
+
+def test_goal_direction_outcomes_bin_by_the_spawn_bearing_and_track_the_far_goals():
+    bearing = np.array([0.1, -0.7, 0.9, -2.0, 3.0, -2.5])  # ahead, ahead, beside x2, behind x2
+    distance = np.array([0.8, 0.3, 0.9, 0.6, 1.0, 0.2])
+    success = np.array([True, False, True, True, False, True])
+    fell = np.array([False, True, False, False, False, False])
+    left = np.array([[0.5, 0.1], [0.2, np.nan], [0.6, 0.2], [0.4, 0.0], [0.9, 0.5], [0.1, 0.1]])
+    got = goal_direction_outcomes(bearing, distance, success, fell, left)
+    assert got["by_goal_direction"] == {
+        "ahead": {"trials": 2, "success_rate": 0.5, "fall_rate": 0.5},
+        "beside": {"trials": 2, "success_rate": 1.0, "fall_rate": 0.0},
+        "behind": {"trials": 2, "success_rate": 0.5, "fall_rate": 0.0}}
+    # Far goals (>= 0.5 m): trials 0, 2, 3, 4.
+    assert got["far_goal_trials"] == 4
+    assert got["far_goal_distance_left_p50_m"] == pytest.approx([0.55, 0.15])
+    cell = {"terrain": "other_terrains", "height_m": None, "stair_mode": True, "trials": 6,
+            "success_rate": 4 / 6, **rates_by_kind(["slope"] * 6, success, fell), **got}
+    table = markdown_table({"cells": [cell], "trials": 6, "success_radius_m": 0.2})
+    assert "| on | 50.0 / 50.0 (2) | 100.0 / 0.0 (2) | 50.0 / 0.0 (2) | 55, 15 |" in table
+    # A bin nobody fell in says so; an empty bin is a dash, not a rate.
+    empty = goal_direction_outcomes(bearing[:2], distance[:2], success[:2], fell[:2], left[:2])
+    assert empty["by_goal_direction"]["behind"] == {"trials": 0, "success_rate": None,
+                                                    "fall_rate": None}
+
+
+def test_per_trial_rows_cover_every_trial_of_every_cell(tmp_path):
+    export_random_actor(tmp_path)
+    per_trial = []
+    result = run_protocol(tmp_path, trials=8, heights=(0.14,), include_other=True,
+                          stair_modes=(True,), per_trial=per_trial)
+    assert [cell for cell, _ in per_trial] == result["cells"]
+    assert all("per_trial" not in c for c in result["cells"])
+    step_table, other_table = per_trial[0][1], per_trial[1][1]
+    for table in (step_table, other_table):
+        assert all(len(v) == 8 for v in table.values())
+        assert np.all(np.asarray(table["start_goal_distance_m"]) > 0.0)
+        assert np.all(np.asarray(table["path_length_m"]) >= np.asarray(table["last_second_path_m"]) - 1e-12)
+        # The distance left is sampled while a trial runs, so a trial that fell early has gaps,
+        # and a trial that ran its 6 s has the 1 s sample.
+        ran = ~np.asarray(table["fell"])
+        assert np.all(np.isfinite(np.asarray(table["distance_at_1s_m"])[ran]))
+        assert np.all(np.abs(np.asarray(table["final_heading_error_rad"])) <= np.pi + 1e-9)
+    assert sorted(set(other_table["kind"])) <= ["obstacles", "pyramid", "rough_pyramid", "slope"]
+    # A trial that ran to its end has its final distance as the distance left then.
+    success = np.asarray(other_table["success"])
+    assert np.all(np.asarray(other_table["final_distance_m"])[success] < 0.2)
+    path = tmp_path / "trials.csv"
+    assert write_per_trial_csv(path, per_trial) == 16
+    lines = path.read_text().splitlines()
+    assert lines[0].startswith("terrain,height_m,stair_mode,trial,kind,level,start_goal_distance_m")
+    assert len(lines) == 17 and lines[1].startswith("single_step,0.14,1,0,step,")
+    assert lines[9].startswith("other_terrains,,1,0,")
+
+
+def test_eval_command_writes_the_per_trial_csv_and_refuses_a_missing_folder(tmp_path, capsys):
+    import argparse
+
+    from ascento_train import evaluate
+
+    export_random_actor(tmp_path)
+    parser = argparse.ArgumentParser()
+    evaluate.add_parser(parser.add_subparsers())
+    missing = tmp_path / "no_such_folder" / "trials.csv"
+    args = parser.parse_args(["eval", "--policy", str(tmp_path), "--trials", "3", "--heights",
+                              "0.14", "--no-other", "--no-write", "--json", "--per-trial",
+                              str(missing)])
+    assert args.func(args) == 2
+    assert "--per-trial" in capsys.readouterr().err
+    good = tmp_path / "trials.csv"
+    args.per_trial = good
+    assert args.func(args) == 0
+    # Two cells (stair mode on, off) of 3 trials; the printed JSON has no per-trial values.
+    assert len(good.read_text().splitlines()) == 1 + 6
+    out = json.loads(capsys.readouterr().out)
+    assert all("per_trial" not in c for c in out["cells"])
