@@ -228,32 +228,42 @@ def test_goal_direction_outcomes_bin_by_the_spawn_bearing_and_track_the_far_goal
 
 
 def test_per_trial_rows_cover_every_trial_of_every_cell(tmp_path):
-    export_random_actor(tmp_path)
+    # The shipped default actor, so that trials stay upright and run their 6 s (a random actor
+    # falls within a second and would leave the per-second columns empty).
+    from ascento_bringup.actors import default_actor
+    from ascento_core.paths import models_dir
+
     per_trial = []
-    result = run_protocol(tmp_path, trials=8, heights=(0.14,), include_other=True,
-                          stair_modes=(True,), per_trial=per_trial)
+    result = run_protocol(default_actor(models_dir() / "actors").folder, trials=12,
+                          heights=(0.14,), include_other=True, stair_modes=(False,),
+                          per_trial=per_trial)
     assert [cell for cell, _ in per_trial] == result["cells"]
     assert all("per_trial" not in c for c in result["cells"])
     step_table, other_table = per_trial[0][1], per_trial[1][1]
     for table in (step_table, other_table):
-        assert all(len(v) == 8 for v in table.values())
+        assert all(len(v) == 12 for v in table.values())
         assert np.all(np.asarray(table["start_goal_distance_m"]) > 0.0)
         assert np.all(np.asarray(table["path_length_m"]) >= np.asarray(table["last_second_path_m"]) - 1e-12)
-        # The distance left is sampled while a trial runs, so a trial that fell early has gaps,
-        # and a trial that ran its 6 s has the 1 s sample.
-        ran = ~np.asarray(table["fell"])
-        assert np.all(np.isfinite(np.asarray(table["distance_at_1s_m"])[ran]))
         assert np.all(np.abs(np.asarray(table["final_heading_error_rad"])) <= np.pi + 1e-9)
     assert sorted(set(other_table["kind"])) <= ["obstacles", "pyramid", "rough_pyramid", "slope"]
-    # A trial that ran to its end has its final distance as the distance left then.
-    success = np.asarray(other_table["success"])
-    assert np.all(np.asarray(other_table["final_distance_m"])[success] < 0.2)
+    # Trials that ran their 6 s have every per-second sample, and between the 5 s sample and
+    # the end the distance changed by at most the last second's path (plus the final step).
+    ran = ~np.asarray(other_table["fell"])
+    assert ran.sum() >= 6
+    left_5s = np.asarray(other_table["distance_at_5s_m"])[ran]
+    for t in range(1, 6):
+        assert np.all(np.isfinite(np.asarray(other_table[f"distance_at_{t}s_m"])[ran]))
+    final = np.asarray(other_table["final_distance_m"])[ran]
+    assert np.all(np.abs(final - left_5s) <= np.asarray(other_table["last_second_path_m"])[ran] + 0.05)
+    # The goal moved no closer than the path allows: distance left >= start distance - path.
+    start = np.asarray(other_table["start_goal_distance_m"])[ran]
+    assert np.all(left_5s >= start - np.asarray(other_table["path_length_m"])[ran] - 1e-6)
     path = tmp_path / "trials.csv"
-    assert write_per_trial_csv(path, per_trial) == 16
+    assert write_per_trial_csv(path, per_trial) == 24
     lines = path.read_text().splitlines()
     assert lines[0].startswith("terrain,height_m,stair_mode,trial,kind,level,start_goal_distance_m")
-    assert len(lines) == 17 and lines[1].startswith("single_step,0.14,1,0,step,")
-    assert lines[9].startswith("other_terrains,,1,0,")
+    assert len(lines) == 25 and lines[1].startswith("single_step,0.14,0,0,step,")
+    assert lines[13].startswith("other_terrains,,0,0,")
 
 
 def test_eval_command_writes_the_per_trial_csv_and_refuses_a_missing_folder(tmp_path, capsys):
