@@ -136,9 +136,9 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
     t0 = time.monotonic()
     with torch.inference_mode():
         for _ in range(int(env.episode_steps.max())):
+            running = np.isnan(result)
             if riser_x is not None:
                 qpos = env.physics.qpos
-                running = np.isnan(result)
                 last_rise = np.where(running, qpos[:, 2] - start_z, last_rise)
                 max_rise = np.where(running, np.maximum(max_rise, last_rise), max_rise)
                 advance = qpos[:, 0] - riser_x
@@ -146,7 +146,6 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                 below_top = running & (last_rise < ON_TOP_FRACTION * height_m)
                 max_retreat = np.where(below_top, np.maximum(max_retreat, max_advance - advance),
                                        max_retreat)
-            running = np.isnan(result)
             xy = env.physics.qpos[:, :2]
             moved = np.where(running, np.linalg.norm(xy - last_xy, axis=1), 0.0)
             path_length += moved
@@ -185,21 +184,19 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                             for i, name in enumerate(TERMINATION_CAUSES) if (cause == i).any()},
             "yaw_rate_abs_p50_rad_s": float(np.nanmedian(yaw_rate)),
             "spinning_rate": float((yaw_rate > SPINNING_YAW_RATE_RAD_S).mean())}
+    # The levels were set above and an evaluation env never moves them.
+    trial_kinds = [terrains[level].kind for level in env.curriculum.levels]
     if riser_x is not None:
         cell.update(step_outcomes(success, fell, max_advance, max_rise, last_rise, height_m))
         cell.update(approach_outcomes(success, max_retreat, spawn_distance,
                                       config.task.spawn_distance_to_step_m))
     else:
-        # The levels were set above and an evaluation env never moves them.
-        trial_kinds = [terrains[level].kind for level in env.curriculum.levels]
         cell.update(rates_by_kind(trial_kinds, success, fell))
         cell.update(near_miss_outcomes(result, fell, bearing_error, config.task.success_radius_m))
         cell.update(goal_direction_outcomes(start_goal_bearing, start_goal_distance, success,
                                             fell, distance_at_s))
-    kinds = ([terrains[level].kind for level in env.curriculum.levels] if riser_x is None
-             else ["step"] * trials)
     cell["per_trial"] = {
-        "kind": kinds, "level": env.curriculum.levels.astype(int).tolist(),
+        "kind": trial_kinds, "level": env.curriculum.levels.astype(int).tolist(),
         "start_goal_distance_m": start_goal_distance, "start_goal_bearing_rad": start_goal_bearing,
         "final_distance_m": result, "success": success, "fell": fell, "cause": cause,
         "final_bearing_error_rad": bearing_error, "yaw_rate_abs_mean_rad_s": yaw_rate,
