@@ -157,6 +157,11 @@ class RewardConfig:
     heading_near_goal: float = field(0.0, "shaping: -|goal heading - base yaw| (rad) while "
                                      "within near_goal_m of the goal: the heading error "
                                      "observation's meaning (0 = off)", non_negative)
+    approach_speed: float = field(0.0, "shaping: -(|base xy speed| - approach_speed_per_s * "
+                                  "distance to the goal)^2 where positive, (m/s)^2 (0 = off)",
+                                  non_positive)
+    approach_speed_per_s: float = field(2.0, "approach_speed's braking profile: the speed "
+                                        "allowed per metre still to go, 1/s", positive)
     termination: float = field(-10.0, "one-off on a fall (not on a time-out)")
     wheel_air_time: float = field(0.0, "shaping: legged_gym's feet air time for the wheels, "
                                   "coefficient per second of air time beyond the threshold, "

@@ -498,6 +498,9 @@ class AscentoStairEnv:
             terms["heading_near_goal"] = R.heading_near_goal(
                 wrap_angle(self.goal_yaw - s["yaw"]), distance, rc.near_goal_m,
                 rc.heading_near_goal, dt)
+        if rc.approach_speed != 0.0:
+            terms["approach_speed"] = R.approach_speed(speed, distance, rc.approach_speed_per_s,
+                                                       rc.approach_speed, dt)
         if rc.position_precise > 0.0:
             terms["position_precise"] = R.position_precise(
                 distance, time_s, task.episode_length_s, task.reward_window_s,

@@ -66,6 +66,18 @@ def yaw_rate_beyond(yaw_rate_rad_s, free_rad_s, coeff, dt):
     return coeff * dt * np.square(beyond)
 
 
+def approach_speed(speed_m_s, distance_m, per_s, coeff, dt):
+    """Shaping: coeff * (|v_xy| - k d)^2 per second where the speed exceeds k times the distance
+    to the goal, else 0 (coeff < 0). A braking profile, v <= k d, reaches the goal in
+    exponential time and never passes it; it costs nothing to stand still, to drive slowly, or
+    to drive fast far from the goal. Why: v10's stair-mode-on misses on the other terrains
+    arrive at 0.85-0.95 m/s, pass 7-19 cm from the goal at ~1.5 s and park 20-30 cm past it;
+    reward #1's window (the last 2 s) pays for the correction only seconds later."""
+    excess = np.maximum(np.asarray(speed_m_s, dtype=np.float64)
+                        - per_s * np.asarray(distance_m, dtype=np.float64), 0.0)
+    return coeff * dt * np.square(excess)
+
+
 def squared_norm(x, coeff, dt):
     """Shaping: coeff * |x|^2 per second (coeff < 0 is a penalty)."""
     return coeff * dt * np.sum(np.square(x), axis=-1)

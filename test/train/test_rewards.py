@@ -232,3 +232,29 @@ def test_env_pays_pos_bias_only_on_columns_whose_switch_is_on():
     assert on_stairs.any() and (~on_stairs).any()
     assert np.all(paid[on_stairs] == 0.0)
     assert np.any(paid[~on_stairs] != 0.0)
+
+
+def test_approach_speed_by_hand():
+    # Allowed speed k * d with k = 2 /s: 0.2 m/s at 0.1 m, 1.0 m/s at 0.5 m, 4 m/s at 2 m.
+    speed = np.array([0.0, 0.9, 0.9, 0.15, 1.5, 3.0])
+    distance = np.array([0.05, 0.1, 0.5, 0.1, 0.5, 2.0])
+    got = R.approach_speed(speed, distance, 2.0, -2.0, DT)
+    np.testing.assert_allclose(got, [0.0, -2.0 * DT * 0.49, 0.0, 0.0, -2.0 * DT * 0.25, 0.0])
+
+
+def test_approach_brake_overlay_makes_an_overshoot_cost_and_a_braked_arrival_free():
+    # The overshoot that v10's misses show (0.9 m/s through 10 cm of the goal for 0.2 s)
+    # costs something; an arrival that brakes on the v = 2 d profile from 1 m costs nothing.
+    from ascento_core.paths import config_file
+    from ascento_train.config import load_train_config
+
+    rewards = load_train_config(overlays=[config_file("ascento_train", "approach_brake.yaml")]
+                                ).rewards
+    assert load_train_config().rewards.approach_speed == 0.0
+    k, coeff = rewards.approach_speed_per_s, rewards.approach_speed
+    steps = int(0.2 / DT)
+    overshoot = steps * R.approach_speed(np.array([0.9]), np.array([0.1]), k, coeff, DT)[0]
+    assert overshoot < -0.1
+    distance = 1.0 * np.exp(-k * DT * np.arange(int(6.0 / DT)))
+    braked = R.approach_speed(k * distance, distance, k, coeff, DT)
+    assert np.all(braked == 0.0)
