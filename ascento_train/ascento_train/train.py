@@ -144,6 +144,12 @@ class RunStats:
             return {}
         return {name: float((ended == i).mean()) for i, name in enumerate(TERMINATION_CAUSES)}
 
+    def mean_episode_sums(self) -> dict[str, float]:
+        """Each reward term's mean episode sum over the last finished episodes (all of them,
+        falls and cut-short episodes included): which terms the policy earns and pays, as
+        legged_gym's ``Episode/rew_*``."""
+        return {name: float(np.mean(values)) for name, values in self.sums.items() if values}
+
     def success_rates(self) -> list[float]:
         return [float(np.mean(s)) if s else float("nan") for s in self.success]
 
@@ -335,6 +341,8 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
                 tb.add_scalar("train/episode_position_sum", pos_sum, state["env_steps"])
                 tb.add_scalar("train/fall_fraction", falls, state["env_steps"])
                 tb.add_scalar("train/yaw_rate_abs_mean_rad_s", yaw_rate, state["env_steps"])
+                for name, value in stats.mean_episode_sums().items():
+                    tb.add_scalar(f"episode_sums/{name}", value, state["env_steps"])
                 for c, (s_, l_) in enumerate(zip(success, levels)):
                     tb.add_scalar(f"success/{c}_{columns[c]}", s_, state["env_steps"])
                     tb.add_scalar(f"level/{c}_{columns[c]}", l_, state["env_steps"])

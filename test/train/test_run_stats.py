@@ -39,3 +39,16 @@ def test_fall_fraction_counts_only_full_length_episodes():
     assert stats.falls == []  # no full-length episode yet: the log writes NaN
     stats.add(episodes([0] * 4, [tilt, -1, tilt, -1], full=[True, True, False, False]))
     assert np.mean(stats.falls) == pytest.approx(0.5)
+
+
+def test_mean_episode_sums_per_term_over_the_window():
+    stats = RunStats(num_columns=1, window=1)  # keeps the last 4 episodes' sums
+    batch = episodes([0, 0], [-1, -1])
+    batch["sums"] = {"position": np.array([2.0, 4.0]), "approach_speed": np.array([-1.0, 0.0])}
+    stats.add(batch)
+    assert stats.mean_episode_sums() == {"position": 3.0, "approach_speed": -0.5}
+    batch["sums"] = {"position": np.array([10.0, 10.0, 10.0]), "approach_speed": np.zeros(3)}
+    batch.update({k: np.concatenate([v, v[:1]]) for k, v in batch.items() if k != "sums"})
+    stats.add(batch)
+    assert stats.mean_episode_sums()["position"] == pytest.approx((4.0 + 30.0) / 4)
+    assert RunStats(num_columns=1).mean_episode_sums() == {}
