@@ -258,3 +258,31 @@ def test_approach_brake_overlay_makes_an_overshoot_cost_and_a_braked_arrival_fre
     distance = 1.0 * np.exp(-k * DT * np.arange(int(6.0 / DT)))
     braked = R.approach_speed(k * distance, distance, k, coeff, DT)
     assert np.all(braked == 0.0)
+
+
+def test_env_pays_approach_speed_on_its_own_state_and_only_when_configured():
+    import torch
+
+    from ascento_train.env import AscentoStairEnv
+
+    from conftest import small_config
+
+    env = AscentoStairEnv(small_config(rewards={"approach_speed": -2.0, "approach_speed_per_s": 2.0},
+                                       randomization={"push_max_speed_m_s": 0.0}))
+    env.reset()
+    ids = np.arange(env.num_envs)
+    to_goal = env.goal_xy - env.physics.qpos[:, :2]
+    qvel = env.physics.qvel.copy()
+    qvel[:, :2] = 1.5 * to_goal / np.linalg.norm(to_goal, axis=1, keepdims=True)  # 1.5 m/s at it
+    env.physics.set_state(ids, env.physics.qpos.copy(), qvel)
+    env.episode_sums = {}
+    env.step(torch.zeros(env.num_envs, 6))
+    paid = env.episode_sums["approach_speed"]
+    speed = np.linalg.norm(env.physics.qvel[:, :2], axis=1)
+    distance = np.linalg.norm(env.goal_xy - env.physics.qpos[:, :2], axis=1)
+    np.testing.assert_allclose(paid, R.approach_speed(speed, distance, 2.0, -2.0, env.dt),
+                               rtol=1e-9, atol=1e-12)
+    assert np.any(paid < 0.0)
+    default = AscentoStairEnv(small_config())
+    default.step(torch.zeros(default.num_envs, 6))
+    assert "position" in default.episode_sums and "approach_speed" not in default.episode_sums
