@@ -157,6 +157,11 @@ class RewardConfig:
     heading_near_goal: float = field(0.0, "shaping: -|goal heading - base yaw| (rad) while "
                                      "within near_goal_m of the goal: the heading error "
                                      "observation's meaning (0 = off)", non_negative)
+    beside_goal: float = field(0.0, "shaping: -|sin(bearing of the goal in the heading "
+                               "frame)| while beside_goal_inner_m < distance <= near_goal_m "
+                               "(0 = off)", non_negative)
+    beside_goal_inner_m: float = field(0.1, "beside_goal is free within this distance of the "
+                                       "goal, m", positive)
     approach_speed: float = field(0.0, "shaping: -(|base xy speed| - approach_speed_per_s * "
                                   "distance to the goal)^2 where positive, (m/s)^2 (0 = off)",
                                   non_positive)

@@ -498,6 +498,10 @@ class AscentoStairEnv:
             terms["heading_near_goal"] = R.heading_near_goal(
                 wrap_angle(self.goal_yaw - s["yaw"]), distance, rc.near_goal_m,
                 rc.heading_near_goal, dt)
+        if rc.beside_goal > 0.0:
+            terms["beside_goal"] = R.beside_goal(s["bearing_error"], distance,
+                                                 rc.beside_goal_inner_m, rc.near_goal_m,
+                                                 rc.beside_goal, dt)
         if rc.approach_speed != 0.0:
             terms["approach_speed"] = R.approach_speed(speed, distance, rc.approach_speed_per_s,
                                                        rc.approach_speed, dt)

@@ -56,6 +56,17 @@ def heading_near_goal(heading_error_rad, distance_m, near_goal_m, coeff, dt):
     return np.where(distance_m <= near_goal_m, -coeff * dt * np.abs(heading_error_rad), 0.0)
 
 
+def beside_goal(bearing_error_rad, distance_m, inner_m, near_goal_m, coeff, dt):
+    """-|sin(bearing of the goal in the heading frame)| while ``inner_m`` < d <= ``near_goal``:
+    the goal beside the robot costs, ahead or behind it is free (a wheeled biped drives both
+    ways but cannot step sideways). Where #4 stops facing the goal (near_goal) this keeps the
+    last half metre drivable. Why: ``ascento_brake_wip``'s other-terrains misses hover at the
+    20 cm radius with the goal beside them (final bearing p50 1.19 rad), moving ~0.18 m in their
+    last second without closing in."""
+    active = (distance_m > inner_m) & (distance_m <= near_goal_m)
+    return np.where(active, -coeff * dt * np.abs(np.sin(bearing_error_rad)), 0.0)
+
+
 def yaw_rate_beyond(yaw_rate_rad_s, free_rad_s, coeff, dt):
     """Shaping: coeff * (|yaw rate| - free)^2 per second where |yaw rate| > free, else 0 (coeff
     < 0). ``free_rad_s`` 0 is the plain squared yaw rate. Why a free band: a cost on every yaw

@@ -286,3 +286,41 @@ def test_env_pays_approach_speed_on_its_own_state_and_only_when_configured():
     default = AscentoStairEnv(small_config())
     default.step(torch.zeros(default.num_envs, 6))
     assert "position" in default.episode_sums and "approach_speed" not in default.episode_sums
+
+
+def test_beside_goal_by_hand():
+    # Goal ahead, beside, behind, beside at 45 deg; inside the inner radius; beyond near_goal.
+    bearing = np.array([0.0, np.pi / 2, np.pi, -np.pi / 4, np.pi / 2, np.pi / 2])
+    distance = np.array([0.3, 0.3, 0.3, 0.2, 0.05, 0.8])
+    got = R.beside_goal(bearing, distance, 0.1, 0.5, 0.3, DT)
+    np.testing.assert_allclose(got, [0.0, -0.3 * DT, 0.0, -0.3 * DT * np.sqrt(0.5), 0.0, 0.0],
+                               atol=1e-15)
+
+
+def test_env_pays_beside_goal_on_the_bearing_it_keeps_and_only_when_configured():
+    import torch
+
+    from ascento_core.math3d import wrap_angle, yaw_from_quat
+    from ascento_core.paths import config_file
+    from ascento_train.config import load_train_config
+    from ascento_train.env import AscentoStairEnv
+
+    from conftest import small_config
+
+    assert load_train_config(overlays=[config_file("ascento_train", "beside_goal.yaml")]
+                             ).rewards.beside_goal == 0.5
+    env = AscentoStairEnv(small_config(rewards={"beside_goal": 0.5, "beside_goal_inner_m": 0.1,
+                                                "near_goal_m": 5.0}))
+    env.reset()
+    env.episode_sums = {}
+    env.step(torch.zeros(env.num_envs, 6))
+    state = env.physics.qpos
+    to_goal = env.goal_xy - state[:, :2]
+    bearing = wrap_angle(np.arctan2(to_goal[:, 1], to_goal[:, 0]) - yaw_from_quat(state[:, 3:7]))
+    distance = np.linalg.norm(to_goal, axis=1)
+    np.testing.assert_allclose(env.episode_sums["beside_goal"],
+                               R.beside_goal(bearing, distance, 0.1, 5.0, 0.5, env.dt), atol=1e-12)
+    assert np.any(env.episode_sums["beside_goal"] < 0.0)
+    default = AscentoStairEnv(small_config())
+    default.step(torch.zeros(default.num_envs, 6))
+    assert "beside_goal" not in default.episode_sums
