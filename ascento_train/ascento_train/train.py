@@ -321,7 +321,8 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
                       f"{state['iteration']}: {env.pos_bias_switch.describe()}", flush=True)
             success = stats.success_rates()
             levels = env.curriculum.mean_level(env.tiles.num_columns).tolist()
-            pos_sum = float(np.mean(stats.sums.get("position", [0.0]) or [0.0]))
+            episode_sums = stats.mean_episode_sums()
+            pos_sum = episode_sums.get("position", 0.0)
             falls = float(np.mean(stats.falls)) if stats.falls else float("nan")
             length_s = float(np.mean(stats.lengths)) if stats.lengths else float("nan")
             yaw_rate = float(np.mean(stats.yaw_rates)) if stats.yaw_rates else float("nan")
@@ -341,7 +342,7 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
                 tb.add_scalar("train/episode_position_sum", pos_sum, state["env_steps"])
                 tb.add_scalar("train/fall_fraction", falls, state["env_steps"])
                 tb.add_scalar("train/yaw_rate_abs_mean_rad_s", yaw_rate, state["env_steps"])
-                for name, value in stats.mean_episode_sums().items():
+                for name, value in episode_sums.items():
                     tb.add_scalar(f"episode_sums/{name}", value, state["env_steps"])
                 for c, (s_, l_) in enumerate(zip(success, levels)):
                     tb.add_scalar(f"success/{c}_{columns[c]}", s_, state["env_steps"])
