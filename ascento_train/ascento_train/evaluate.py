@@ -192,7 +192,9 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                                       config.task.spawn_distance_to_step_m))
     else:
         cell.update(rates_by_kind(trial_kinds, success, fell))
-        cell.update(near_miss_outcomes(result, fell, bearing_error, config.task.success_radius_m))
+        cell.update(near_miss_outcomes(result, fell, bearing_error, config.task.success_radius_m,
+                                       last_second_path_m=recent_path.sum(axis=0),
+                                       final_heading_error_rad=heading_error))
         cell.update(goal_direction_outcomes(start_goal_bearing, start_goal_distance, success,
                                             fell, distance_at_s))
     cell["per_trial"] = {
@@ -237,17 +239,38 @@ def goal_direction_outcomes(start_goal_bearing_rad, start_goal_distance_m, succe
 
 
 def near_miss_outcomes(final_distance_m, fell, final_bearing_error_rad, success_radius_m,
-                       near_miss_max_m: float = 0.6) -> dict:
+                       near_miss_max_m: float = 0.6, *, last_second_path_m=None,
+                       final_heading_error_rad=None) -> dict:
     """How the trials that ended upright but missed, within ``near_miss_max_m`` of the goal,
     stood at the end: ``near_miss_rate`` (share of all trials) and the median |bearing error| of
     those trials, rad (0 = facing the goal, pi/2 = beside it). Found on the fresh start of
-    2026-12-18: it stopped 0.3-0.5 m beside its goals at a median 1.8 rad, having never turned."""
+    2026-12-18: it stopped 0.3-0.5 m beside its goals at a median 1.8 rad, having never turned.
+
+    With ``last_second_path_m`` (per trial, m driven in the trial's last second), the median of
+    the near misses and of the successes: a near miss that still drives ~0.2 m/s with the goal
+    beside it circles the goal, one that drives ~0 has parked (v11, 2026-12-21: 0.22 against
+    0.04 m). With ``final_heading_error_rad`` (goal heading - base yaw at the end), the median
+    |error| of the successes: ~pi/2 means the heading command is not held at the goal."""
     final = np.asarray(final_distance_m, dtype=np.float64)
-    near = ~np.asarray(fell) & (final >= success_radius_m) & (final < near_miss_max_m)
+    fell = np.asarray(fell, dtype=bool)
+    near = ~fell & (final >= success_radius_m) & (final < near_miss_max_m)
+    success = ~fell & (final < success_radius_m)
     bearing = np.abs(np.asarray(final_bearing_error_rad, dtype=np.float64))[near]
-    return {"near_miss_rate": float(near.mean()),
-            "near_miss_bearing_error_p50_rad": float(np.median(bearing)) if bearing.size else None,
-            "near_miss_band_m": [float(success_radius_m), float(near_miss_max_m)]}
+    out = {"near_miss_rate": float(near.mean()),
+           "near_miss_bearing_error_p50_rad": float(np.median(bearing)) if bearing.size else None,
+           "near_miss_band_m": [float(success_radius_m), float(near_miss_max_m)]}
+
+    def median_over(values, mask, absolute=False):
+        v = np.asarray(values, dtype=np.float64)[mask]
+        return float(np.median(np.abs(v) if absolute else v)) if v.size else None
+
+    if last_second_path_m is not None:
+        out["near_miss_last_second_path_p50_m"] = median_over(last_second_path_m, near)
+        out["success_last_second_path_p50_m"] = median_over(last_second_path_m, success)
+    if final_heading_error_rad is not None:
+        out["success_heading_error_p50_rad"] = median_over(final_heading_error_rad, success,
+                                                           absolute=True)
+    return out
 
 
 def rates_by_kind(kinds, success, fell) -> dict:
@@ -457,13 +480,24 @@ def markdown_table(result: dict, name: str = "") -> str:
                       f"{100 * band_lo_m:.0f}-{100 * band_hi_m:.0f} cm from the "
                       "goal; bearing: direction to the goal in the heading frame, 0 = facing it, "
                       "1.57 = beside it):", "",
-                      "| stair mode | stopped short (% of trials) | their bearing p50 (rad) |",
-                      "|---|---|---|"]
+                      "| stair mode | stopped short (% of trials) | their bearing p50 (rad) | "
+                      "their last second's path p50 (m) | the successes' last second's path "
+                      "p50 (m) | the successes' final heading error p50 (rad) |",
+                      "|---|---|---|---|---|---|"]
+
+            def number(value, digits=2):
+                return "-" if value is None else f"{value:.{digits}f}"
+
             for c in near_cells:
-                bearing = c["near_miss_bearing_error_p50_rad"]
                 lines.append(f"| {'on' if c['stair_mode'] else 'off'} | "
                              f"{100 * c['near_miss_rate']:.1f} | "
-                             f"{'-' if bearing is None else f'{bearing:.2f}'} |")
+                             f"{number(c['near_miss_bearing_error_p50_rad'])} | "
+                             f"{number(c.get('near_miss_last_second_path_p50_m'))} | "
+                             f"{number(c.get('success_last_second_path_p50_m'))} | "
+                             f"{number(c.get('success_heading_error_p50_rad'))} |")
+            lines += ["", "(A stopped-short trial that still drives in its last second circles "
+                      "the goal; one that does not has parked. A heading error near 1.57 at the "
+                      "goal means the heading command is not held there.)"]
     direction_cells = [c for c in kind_cells if "by_goal_direction" in c]
     if direction_cells:
         names = [name for name, _, _ in GOAL_DIRECTION_BINS_RAD]

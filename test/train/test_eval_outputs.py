@@ -4,6 +4,7 @@ import json
 import numpy as np
 import pytest
 
+import ascento_train.evaluate as evaluate_module
 from ascento_train.env import TERMINATION_CAUSES
 from ascento_train.curve import COLORS, render_lines, write_learning_curve
 from ascento_train.evaluate import (approach_outcomes, goal_direction_outcomes, markdown_table,
@@ -159,9 +160,18 @@ def test_other_terrains_rates_by_kind_and_their_table():
     assert "| on | 100.0 / 0.0 | 66.7 / 0.0 | 50.0 / 50.0 |" in table
 
 
-def test_other_terrains_cell_reports_every_kind_it_ran(tmp_path):
+def test_other_terrains_cell_reports_every_kind_it_ran(tmp_path, monkeypatch):
     export_random_actor(tmp_path)
-    result = run_protocol(tmp_path, trials=48, heights=(), include_other=True, stair_modes=(True,))
+    tables, seen = [], {}
+    real = evaluate_module.near_miss_outcomes
+
+    def spy(final, fell, bearing, radius, near_miss_max_m=0.6, **kwargs):
+        seen.update(final_distance_m=final, fell=fell, **kwargs)
+        return real(final, fell, bearing, radius, near_miss_max_m, **kwargs)
+
+    monkeypatch.setattr(evaluate_module, "near_miss_outcomes", spy)
+    result = run_protocol(tmp_path, trials=48, heights=(), include_other=True, stair_modes=(True,),
+                          per_trial=tables)
     (cell,) = result["cells"]
     # 4 kinds x 12 levels, one trial per tile.
     assert cell["trials_by_kind"] == {"obstacles": 12, "pyramid": 12, "rough_pyramid": 12, "slope": 12}
@@ -171,6 +181,10 @@ def test_other_terrains_cell_reports_every_kind_it_ran(tmp_path):
     assert 0.0 <= cell["near_miss_rate"] <= 1.0 - cell["success_rate"] - cell["fall_rate"] + 1e-9
     if cell["near_miss_rate"] > 0:
         assert 0.0 <= cell["near_miss_bearing_error_p50_rad"] <= np.pi
+    # The protocol hands the near-miss summary the same per-trial arrays it records.
+    ((_, per_trial),) = tables
+    for key in ("last_second_path_m", "final_heading_error_rad", "final_distance_m", "fell"):
+        assert np.array_equal(np.asarray(seen[key]), np.asarray(per_trial[key]), equal_nan=key != "fell"), key
 
 
 def test_near_misses_are_upright_trials_that_stopped_short_and_their_bearing():
@@ -185,10 +199,31 @@ def test_near_misses_are_upright_trials_that_stopped_short_and_their_bearing():
     cell = {"terrain": "other_terrains", "height_m": None, "stair_mode": False, "trials": 7,
             "success_rate": 1 / 7, **rates_by_kind(["slope"] * 7, final < 0.2, fell), **got}
     table = markdown_table({"cells": [cell], "trials": 7, "success_radius_m": 0.2})
-    assert "| off | 57.1 | 1.50 |" in table
+    assert "| off | 57.1 | 1.50 | - | - | - |" in table  # no path or heading given: dashes
     assert "20-60 cm from the goal" in table
     wider = {**cell, **near_miss_outcomes(final, fell, bearing, 0.3, near_miss_max_m=0.8)}
     assert "30-80 cm from the goal" in markdown_table({"cells": [wider], "trials": 7, "success_radius_m": 0.3})
+
+
+def test_near_misses_tell_circling_from_parking_and_the_successes_heading_hold():
+    final = np.array([0.1, 0.3, 0.5, 0.05, np.inf, 0.25, 0.15])
+    fell = np.array([False, False, False, False, True, False, False])
+    bearing = np.zeros(7)
+    path = np.array([0.02, 0.30, 0.20, 0.06, 0.9, 0.0, 0.04])  # trial 4 fell: in neither median
+    heading = np.array([-1.0, 3.0, 3.0, 0.2, 3.0, 3.0, 0.6])
+    got = near_miss_outcomes(final, fell, bearing, 0.2, last_second_path_m=path,
+                             final_heading_error_rad=heading)
+    assert got["near_miss_last_second_path_p50_m"] == pytest.approx(0.20)  # of 0.30, 0.20, 0.0
+    assert got["success_last_second_path_p50_m"] == pytest.approx(0.04)  # of 0.02, 0.06, 0.04
+    assert got["success_heading_error_p50_rad"] == pytest.approx(0.6)  # |-1.0|, 0.2, 0.6
+    cell = {"terrain": "other_terrains", "height_m": None, "stair_mode": True, "trials": 7,
+            "success_rate": 3 / 7, **rates_by_kind(["slope"] * 7, final < 0.2, fell), **got}
+    table = markdown_table({"cells": [cell], "trials": 7, "success_radius_m": 0.2})
+    assert "| on | 42.9 | 0.00 | 0.20 | 0.04 | 0.60 |" in table
+    nobody = near_miss_outcomes(final[4:5], fell[4:5], bearing[4:5], 0.2,
+                                last_second_path_m=path[4:5], final_heading_error_rad=heading[4:5])
+    assert nobody["near_miss_last_second_path_p50_m"] is None
+    assert nobody["success_heading_error_p50_rad"] is None
 
 
 def test_approach_outcomes_count_run_ups_and_split_the_spawn_range():
