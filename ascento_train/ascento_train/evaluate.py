@@ -254,7 +254,7 @@ def near_miss_outcomes(final_distance_m, fell, final_bearing_error_rad, success_
     final = np.asarray(final_distance_m, dtype=np.float64)
     fell = np.asarray(fell, dtype=bool)
     near = ~fell & (final >= success_radius_m) & (final < near_miss_max_m)
-    success = ~fell & (final < success_radius_m)
+    success = final < success_radius_m  # the cell's rule: a fall's final distance is inf
     bearing = np.abs(np.asarray(final_bearing_error_rad, dtype=np.float64))[near]
     out = {"near_miss_rate": float(near.mean()),
            "near_miss_bearing_error_p50_rad": float(np.median(bearing)) if bearing.size else None,
