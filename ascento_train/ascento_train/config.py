@@ -5,6 +5,7 @@ and failed checks naming the dotted key, before any physics is built.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -85,6 +86,13 @@ class TaskConfig:
                                    positive)
     hold_position_fraction: float = field(0.1, "fraction of episodes whose goal is the spawn "
                                           "(goal direction (0, 0) = hold position)", in_range(0, 1))
+    hold_heading_error_rad: list[float] = field(
+        [0.0, 0.0], "hold-position episodes turn their goal heading away from the spawn "
+        "heading by a magnitude drawn from this range, either sign, rad: the teleop yaw stick "
+        "with the position stick at rest (heading error up to its max_heading_error_rad, 0.8) "
+        "then means 'turn in place'; [0, 0] = the goal heading is the spawn heading",
+        lambda v: _range_pair(v) or (None if 0.0 <= v[0] and v[1] <= math.pi
+                                     else f"must lie within [0, pi], got {v}"))
     spawn_distance_to_step_m: list[float] = field([0.3, 1.0], "stairs: spawn this far before "
                                                   "the first step", _positive_range_pair)
     spawn_yaw_noise_rad: float = field(0.1, "stairs: spawn/goal yaw within +-this of facing "

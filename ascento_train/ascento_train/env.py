@@ -257,7 +257,7 @@ class AscentoStairEnv:
         spawn_xy, spawn_yaw, goal_xy, goal_yaw = self._sample_spawn_and_goal(tile_ids)
         hold = rng.random(k) < cfg.task.hold_position_fraction
         goal_xy[hold] = spawn_xy[hold]
-        goal_yaw[hold] = spawn_yaw[hold]
+        goal_yaw[hold] = wrap_angle(spawn_yaw[hold] + self._hold_heading_offsets(int(hold.sum())))
         self.hold_position[env_ids] = hold
         self.spawn_xy[env_ids] = spawn_xy
         self.goal_xy[env_ids] = goal_xy
@@ -295,6 +295,16 @@ class AscentoStairEnv:
         self.wheel_air_time_s[env_ids] = 0.0
         for sums in self.episode_sums.values():
             sums[env_ids] = 0.0
+
+    def _hold_heading_offsets(self, count: int) -> np.ndarray:
+        """Goal heading - spawn heading of ``count`` hold-position episodes: a magnitude from
+        task.hold_heading_error_rad with a random sign (all zero for the default [0, 0], and
+        then no draw, so that the rng stream of earlier runs is unchanged)."""
+        lo, hi = self.cfg.task.hold_heading_error_rad
+        if hi == 0.0 or count == 0:
+            return np.zeros(count)
+        magnitude = self.rng.uniform(lo, hi, size=count)
+        return np.where(self.rng.random(count) < 0.5, -magnitude, magnitude)
 
     def _draw_hold_then_go(self, env_ids, hold_position, spawn_xy, spawn_yaw, ground):
         """Move the drawn goal and stair mode of hold-then-go episodes to the pending buffers and

@@ -396,6 +396,102 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
             "cells": cells}
 
 
+# A turn-in-place trial has turned once its heading is this close to the goal heading.
+TURNED_RADIUS_RAD = 0.2
+
+
+def turn_in_place_outcomes(heading_error_rad: float, final_distance_m, fell,
+                           final_heading_error_rad, distance_at_s_m, success_radius_m) -> dict:
+    """What an actor does with the goal at its own position and a goal heading
+    ``heading_error_rad`` away (either sign): the teleop yaw stick with the position stick at
+    rest. ``stayed_rate``: upright and within ``success_radius_m`` of the spawn at the end;
+    ``turned_rate``: upright and within ``TURNED_RADIUS_RAD`` of the goal heading at the end;
+    ``drift_p50_m`` / ``drift_p90_m``: the median and 90th percentile over the trials of the
+    farthest they were from the spawn at a whole second or at the end (falls: while upright),
+    which is what a person standing beside the robot sees."""
+    final = np.asarray(final_distance_m, dtype=np.float64)
+    fell = np.asarray(fell, dtype=bool)
+    heading = np.abs(np.asarray(final_heading_error_rad, dtype=np.float64))
+    upright = ~fell
+    # NaN where a trial had already ended; fmax skips NaN unless a whole row is NaN.
+    seconds = np.asarray(distance_at_s_m, dtype=np.float64).reshape(final.size, -1)
+    farthest = np.fmax.reduce(np.column_stack([seconds, np.where(upright, final, np.nan)]),
+                              axis=1)
+    drift = farthest[np.isfinite(farthest)]
+    kept = heading[upright]
+    return {"heading_error_rad": float(heading_error_rad), "trials": int(final.size),
+            "stayed_rate": float((upright & (final < success_radius_m)).mean()),
+            "turned_rate": float((upright & (heading < TURNED_RADIUS_RAD)).mean()),
+            "fall_rate": float(fell.mean()),
+            "final_heading_error_abs_p50_rad": float(np.median(kept)) if kept.size else None,
+            "final_heading_error_abs_p90_rad": (float(np.percentile(kept, 90)) if kept.size
+                                                else None),
+            "drift_p50_m": float(np.median(drift)) if drift.size else None,
+            "drift_p90_m": float(np.percentile(drift, 90)) if drift.size else None}
+
+
+def run_turn_in_place(policy_dir: Path, heading_errors_rad, trials: int = 500,
+                      seed: int = 12345, stair_modes=(False, True), progress=None) -> dict:
+    """Turn-in-place cells on the other-terrains tiles: every trial holds position (goal at
+    the spawn) with its goal heading ``e`` away, for each ``e`` in ``heading_errors_rad`` and
+    each stair mode, for the episode's 6 s. Not in the paper: what the yaw stick alone does."""
+    from ascento_train.export import load_exported
+
+    errors = [float(e) for e in heading_errors_rad]
+    bad = [e for e in errors if not 0.0 <= e <= np.pi]
+    if bad or not errors:
+        raise ValueError(f"--turn-in-place: heading errors must lie within [0, pi] rad, got "
+                         f"{errors}")
+    torch.set_num_threads(1)
+    policy, contract = load_exported(policy_dir)
+    config = evaluation_config(contract)
+    config.task.hold_position_fraction = 1.0
+    cells = []
+    for mode in stair_modes:
+        for e in errors:
+            config.task.hold_heading_error_rad = [e, e]
+            cell = evaluate_cell(policy, contract, config, "other", None, mode, trials, seed)
+            table = cell.pop("per_trial")
+            progress_s = range(1, int(round(config.task.episode_length_s)))
+            outcome = turn_in_place_outcomes(
+                e, table["final_distance_m"], table["fell"], table["final_heading_error_rad"],
+                np.stack([table[f"distance_at_{t}s_m"] for t in progress_s], axis=1),
+                config.task.success_radius_m)
+            outcome.update(stair_mode=bool(mode), wall_s=cell["wall_s"],
+                           fall_causes=cell["fall_causes"],
+                           yaw_rate_abs_p50_rad_s=cell["yaw_rate_abs_p50_rad_s"])
+            cells.append(outcome)
+            if progress:
+                progress(outcome)
+    return {"policy": str(policy_dir), "fingerprint": contract.fingerprint, "trials": trials,
+            "seed": seed, "success_radius_m": config.task.success_radius_m,
+            "turned_radius_rad": TURNED_RADIUS_RAD, "turn_in_place": cells}
+
+
+def turn_in_place_table(result: dict, name: str = "") -> str:
+    def pct(v):
+        return "-" if v is None else f"{100 * v:.1f}"
+
+    def num(v, digits=2):
+        return "-" if v is None else f"{v:.{digits}f}"
+
+    lines = [f"Turn in place{f' ({name})' if name else ''}: goal at the spawn, goal heading "
+             f"+-e away, {result['trials']} trials per row on the other-terrains tiles, 6 s "
+             "(`--turn-in-place`). Stayed: upright within "
+             f"{100 * result['success_radius_m']:.0f} cm of the spawn at the end; turned: "
+             f"upright within {result['turned_radius_rad']:g} rad of the goal heading at the end.",
+             "", "| e (rad) | stair mode | stayed | turned | fell | final heading error p50 / p90 "
+             "(rad) | drift p50 / p90 (m) | yaw rate p50 (rad/s) |", "|---|---|---|---|---|---|---|---|"]
+    for c in result["turn_in_place"]:
+        lines.append(f"| {c['heading_error_rad']:g} | {'on' if c['stair_mode'] else 'off'} | "
+                     f"{pct(c['stayed_rate'])} | {pct(c['turned_rate'])} | {pct(c['fall_rate'])} | "
+                     f"{num(c['final_heading_error_abs_p50_rad'])} / "
+                     f"{num(c['final_heading_error_abs_p90_rad'])} | {num(c['drift_p50_m'])} / "
+                     f"{num(c['drift_p90_m'])} | "
+                     f"{num(c['yaw_rate_abs_p50_rad_s'])} |")
+    return "\n".join(lines) + "\n"
+
+
 def recorded_training_config(contract) -> dict | None:
     """The training config recorded in the actor's metadata, if any."""
     return contract.training.get("config") if isinstance(contract.training, dict) else None
@@ -648,6 +744,8 @@ def run(args) -> int:
                   f"{100 * cell['success_rate']:.1f}% ({cell['trials']} trials, {cell['wall_s']} s)",
                   file=sys.stderr, flush=True)
 
+    if args.turn_in_place is not None:
+        return run_turn(args)
     heights = STEP_HEIGHTS_M if args.heights is None else tuple(args.heights)
     per_trial = [] if args.per_trial is not None else None
     try:
@@ -681,6 +779,38 @@ def run(args) -> int:
         print(json.dumps(result))
     else:
         print(markdown_table(result, Path(args.policy).name))
+    return 0
+
+
+def run_turn(args) -> int:
+    def progress(cell):
+        if not args.json:
+            print(f"[eval] turn in place e={cell['heading_error_rad']:g} rad stair_mode="
+                  f"{cell['stair_mode']}: stayed {100 * cell['stayed_rate']:.1f}%, turned "
+                  f"{100 * cell['turned_rate']:.1f}% ({cell['trials']} trials, {cell['wall_s']} s)",
+                  file=sys.stderr, flush=True)
+
+    if args.per_trial is not None or args.hold_first_s > 0.0:
+        print("ascento eval: --turn-in-place takes neither --per-trial nor --hold-first-s",
+              file=sys.stderr)
+        return 2
+    try:
+        result = run_turn_in_place(args.policy, args.turn_in_place, args.trials, args.seed,
+                                   progress=progress)
+    except (ContractError, FileNotFoundError, ValueError) as error:
+        print(f"ascento eval: {error}", file=sys.stderr)
+        return 2
+    name = Path(args.policy).name
+    if not args.no_write:
+        (Path(args.policy) / "eval_turn.json").write_text(json.dumps(result, indent=2) + "\n")
+        (Path(args.policy) / "eval_turn.md").write_text(
+            f"# Turn in place: {name}\n\n" + turn_in_place_table(result, name))
+        if args.record:
+            from ascento_train.export import update_evaluation
+            update_evaluation(args.policy, {"cells": result["turn_in_place"],
+                                            "trials": result["trials"], "seed": result["seed"]},
+                              key="turn_in_place")
+    print(json.dumps(result) if args.json else turn_in_place_table(result, name))
     return 0
 
 
@@ -718,4 +848,9 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--per-trial", type=Path, default=None, metavar="CSV",
                         help="also write one row per trial (goal direction and distance at the "
                         "spawn, distance left after each second, path length, end state)")
+    parser.add_argument("--turn-in-place", type=float, nargs="+", default=None, metavar="RAD",
+                        help="instead of the protocol: hold position with the goal heading "
+                        "this far away (the yaw stick alone), stair mode off and on, --trials "
+                        "per row (writes eval_turn.md/json; --record stores it as "
+                        "turn_in_place)")
     parser.set_defaults(func=run)

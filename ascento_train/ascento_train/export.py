@@ -172,7 +172,7 @@ def load_exported(policy_dir: Path):
 
 
 # Records kept beside the paper protocol's in metadata.json's evaluation (their key).
-EXTRA_EVALUATIONS = ("hold_first",)
+EXTRA_EVALUATIONS = ("hold_first", "turn_in_place")
 
 
 def update_evaluation(policy_dir: Path, evaluation: dict, key: str | None = None) -> None:
