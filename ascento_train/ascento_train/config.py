@@ -165,6 +165,10 @@ class RewardConfig:
     heading_near_goal: float = field(0.0, "shaping: -|goal heading - base yaw| (rad) while "
                                      "within near_goal_m of the goal: the heading error "
                                      "observation's meaning (0 = off)", non_negative)
+    hold_heading: float = field(0.0, "shaping: -|goal heading - base yaw| (rad) while told to "
+                                "hold position (hold-position episodes, and hold-then-go "
+                                "episodes before their go): the commanded heading is held "
+                                "and turned to in place (0 = off)", non_negative)
     beside_goal: float = field(0.0, "shaping: -|sin(bearing of the goal in the heading "
                                "frame)| while beside_goal_inner_m < distance <= near_goal_m "
                                "(0 = off)", non_negative)

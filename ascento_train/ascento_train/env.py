@@ -296,6 +296,11 @@ class AscentoStairEnv:
         for sums in self.episode_sums.values():
             sums[env_ids] = 0.0
 
+    def holding(self) -> np.ndarray:
+        """Which envs are told to hold position now: a hold-position episode, or a hold-then-go
+        episode before its go (the go is applied at the end of step ``go_step``)."""
+        return self.hold_position | ((self.go_step > 0) & (self.step_count <= self.go_step))
+
     def _hold_heading_offsets(self, count: int) -> np.ndarray:
         """Goal heading - spawn heading of ``count`` hold-position episodes: a magnitude from
         task.hold_heading_error_rad with a random sign (all zero for the default [0, 0], and
@@ -508,6 +513,9 @@ class AscentoStairEnv:
             terms["heading_near_goal"] = R.heading_near_goal(
                 wrap_angle(self.goal_yaw - s["yaw"]), distance, rc.near_goal_m,
                 rc.heading_near_goal, dt)
+        if rc.hold_heading > 0.0:
+            terms["hold_heading"] = R.hold_heading(
+                wrap_angle(self.goal_yaw - s["yaw"]), self.holding(), rc.hold_heading, dt)
         if rc.beside_goal > 0.0:
             terms["beside_goal"] = R.beside_goal(s["bearing_error"], distance,
                                                  rc.beside_goal_inner_m, rc.near_goal_m,

@@ -56,6 +56,15 @@ def heading_near_goal(heading_error_rad, distance_m, near_goal_m, coeff, dt):
     return np.where(distance_m <= near_goal_m, -coeff * dt * np.abs(heading_error_rad), 0.0)
 
 
+def hold_heading(heading_error_rad, holding, coeff, dt):
+    """-|goal heading - yaw| while the robot is told to hold position (a hold-position episode,
+    or the hold phase of a hold-then-go one): hold the commanded heading, and turn in place to
+    it. Why: after a 2 s hold ascento_stairs_v12 stood a median 0.34 rad (p90 0.83) off the
+    heading it was spawned with, facing the step; it then climbed 45 % instead of 70 % at 14 cm.
+    heading_near_goal's 0.1 per rad and second had not held it."""
+    return np.where(holding, -coeff * dt * np.abs(heading_error_rad), 0.0)
+
+
 def beside_goal(bearing_error_rad, distance_m, inner_m, near_goal_m, coeff, dt):
     """-|sin(bearing of the goal in the heading frame)| while ``inner_m`` < d <= ``near_goal``:
     the goal beside the robot costs, ahead or behind it is free (a wheeled biped drives both

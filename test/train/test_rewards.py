@@ -324,3 +324,49 @@ def test_env_pays_beside_goal_on_the_bearing_it_keeps_and_only_when_configured()
     default = AscentoStairEnv(small_config())
     default.step(torch.zeros(default.num_envs, 6))
     assert "beside_goal" not in default.episode_sums
+
+
+def test_hold_heading_only_while_holding():
+    error = np.array([0.5, -0.3, 1.0, 0.0])
+    holding = np.array([True, True, False, True])
+    got = R.hold_heading(error, holding, 1.0, DT)
+    np.testing.assert_allclose(got, [-DT * 0.5, -DT * 0.3, 0.0, 0.0])
+
+
+def test_env_pays_hold_heading_through_the_hold_phase_and_not_after_the_go():
+    import torch
+
+    from ascento_core.math3d import wrap_angle, yaw_from_quat
+    from ascento_train.env import AscentoStairEnv
+
+    from conftest import small_config
+
+    env = AscentoStairEnv(small_config(
+        rewards={"hold_heading": 1.0},
+        task={"hold_then_go_fraction": 1.0, "hold_then_go_s": [0.1, 0.1],
+              "hold_position_fraction": 0.0},
+        randomization={"push_max_speed_m_s": 0.0}))
+    go_steps = int(round(0.1 / env.dt))
+    hold_yaw = env.goal_yaw.copy()
+    assert not np.allclose(env.pending_goal_yaw, hold_yaw), "the go changes the goal heading"
+    still = torch.zeros(env.num_envs, 6)
+    expected = np.zeros(env.num_envs)
+    for _ in range(go_steps):  # the go is applied after the reward of step go_steps
+        _, _, done, _ = env.step(still)
+        assert not done.any()
+        expected -= env.dt * np.abs(wrap_angle(hold_yaw - yaw_from_quat(env.physics.qpos[:, 3:7])))
+    assert (expected < 0).all()
+    np.testing.assert_allclose(env.episode_sums["hold_heading"], expected, rtol=1e-9)
+    for _ in range(3):
+        env.step(still)
+    np.testing.assert_allclose(env.episode_sums["hold_heading"], expected, rtol=1e-9)
+    # A hold-position episode pays it for the whole episode.
+    env = AscentoStairEnv(small_config(
+        rewards={"hold_heading": 1.0},
+        task={"hold_position_fraction": 1.0, "hold_heading_error_rad": [0.5, 0.5]},
+        randomization={"push_max_speed_m_s": 0.0}))
+    for _ in range(go_steps + 3):
+        env.step(still)
+    # About 0.5 rad off for each of the steps (standing still turns nothing).
+    np.testing.assert_allclose(env.episode_sums["hold_heading"], -0.5 * env.dt * (go_steps + 3),
+                               rtol=0.2)
