@@ -77,6 +77,16 @@ def cell_terrains(config, terrain: str, height_m: float | None, seed: int):
     return terrains, [False] * len(terrains)
 
 
+def _pct(rate) -> str:
+    """A rate as a table's percentage, '-' where there is none."""
+    return "-" if rate is None else f"{100 * rate:.1f}"
+
+
+def _number(value, digits=2) -> str:
+    """A value for a table, '-' where there is none."""
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
 # A trial whose mean |yaw rate| is above this turned more than two full turns in its 6 s: not a
 # goal-directed turn. Every actor up to v9 spun in place at ~14 rad/s (docs/training.md).
 SPINNING_YAW_RATE_RAD_S = 2.0
@@ -469,12 +479,6 @@ def run_turn_in_place(policy_dir: Path, heading_errors_rad, trials: int = 500,
 
 
 def turn_in_place_table(result: dict, name: str = "") -> str:
-    def pct(v):
-        return "-" if v is None else f"{100 * v:.1f}"
-
-    def num(v, digits=2):
-        return "-" if v is None else f"{v:.{digits}f}"
-
     lines = [f"Turn in place{f' ({name})' if name else ''}: goal at the spawn, goal heading "
              f"+-e away, {result['trials']} trials per row on the other-terrains tiles, 6 s "
              "(`--turn-in-place`). Stayed: upright within "
@@ -484,11 +488,11 @@ def turn_in_place_table(result: dict, name: str = "") -> str:
              "(rad) | drift p50 / p90 (m) | yaw rate p50 (rad/s) |", "|---|---|---|---|---|---|---|---|"]
     for c in result["turn_in_place"]:
         lines.append(f"| {c['heading_error_rad']:g} | {'on' if c['stair_mode'] else 'off'} | "
-                     f"{pct(c['stayed_rate'])} | {pct(c['turned_rate'])} | {pct(c['fall_rate'])} | "
-                     f"{num(c['final_heading_error_abs_p50_rad'])} / "
-                     f"{num(c['final_heading_error_abs_p90_rad'])} | {num(c['drift_p50_m'])} / "
-                     f"{num(c['drift_p90_m'])} | "
-                     f"{num(c['yaw_rate_abs_p50_rad_s'])} |")
+                     f"{_pct(c['stayed_rate'])} | {_pct(c['turned_rate'])} | {_pct(c['fall_rate'])} | "
+                     f"{_number(c['final_heading_error_abs_p50_rad'])} / "
+                     f"{_number(c['final_heading_error_abs_p90_rad'])} | {_number(c['drift_p50_m'])} / "
+                     f"{_number(c['drift_p90_m'])} | "
+                     f"{_number(c['yaw_rate_abs_p50_rad_s'])} |")
     return "\n".join(lines) + "\n"
 
 
@@ -581,16 +585,13 @@ def markdown_table(result: dict, name: str = "") -> str:
                       "p50 (m) | the successes' final heading error p50 (rad) |",
                       "|---|---|---|---|---|---|"]
 
-            def number(value, digits=2):
-                return "-" if value is None else f"{value:.{digits}f}"
-
             for c in near_cells:
                 lines.append(f"| {'on' if c['stair_mode'] else 'off'} | "
                              f"{100 * c['near_miss_rate']:.1f} | "
-                             f"{number(c['near_miss_bearing_error_p50_rad'])} | "
-                             f"{number(c.get('near_miss_last_second_path_p50_m'))} | "
-                             f"{number(c.get('success_last_second_path_p50_m'))} | "
-                             f"{number(c.get('success_heading_error_p50_rad'))} |")
+                             f"{_number(c['near_miss_bearing_error_p50_rad'])} | "
+                             f"{_number(c.get('near_miss_last_second_path_p50_m'))} | "
+                             f"{_number(c.get('success_last_second_path_p50_m'))} | "
+                             f"{_number(c.get('success_heading_error_p50_rad'))} |")
             lines += ["", "(A stopped-short trial that still drives in its last second circles "
                       "the goal; one that does not has parked. A heading error near 1.57 at the "
                       "goal means the heading command is not held there.)"]
@@ -670,13 +671,10 @@ def write_per_trial_csv(path: Path, per_trial: list) -> int:
 
 def approach_columns(cell: dict) -> str:
     """The two approach columns of the step table; '-' for cells recorded before they existed."""
-    def pct(v):
-        return "-" if v is None else f"{100 * v:.1f}"
-
     if "backed_off_rate" not in cell:
         return "- | -"
-    return (f"{pct(cell['backed_off_rate'])} ({pct(cell['backed_off_success_rate'])}) | "
-            f"{pct(cell['near_spawn_success_rate'])} / {pct(cell['far_spawn_success_rate'])}")
+    return (f"{_pct(cell['backed_off_rate'])} ({_pct(cell['backed_off_success_rate'])}) | "
+            f"{_pct(cell['near_spawn_success_rate'])} / {_pct(cell['far_spawn_success_rate'])}")
 
 
 def write_png_bars(path: Path, groups: list[tuple[str, list[float]]], width=640, height=320) -> None:
