@@ -509,13 +509,13 @@ class AscentoStairEnv:
         if rc.yaw_rate != 0.0:
             terms["yaw_rate"] = R.yaw_rate_beyond(s["gyro"][:, 2], rc.yaw_rate_free_rad_s,
                                                   rc.yaw_rate, dt)
+        heading_error = wrap_angle(self.goal_yaw - s["yaw"])
         if rc.heading_near_goal > 0.0:
             terms["heading_near_goal"] = R.heading_near_goal(
-                wrap_angle(self.goal_yaw - s["yaw"]), distance, rc.near_goal_m,
-                rc.heading_near_goal, dt)
+                heading_error, distance, rc.near_goal_m, rc.heading_near_goal, dt)
         if rc.hold_heading > 0.0:
-            terms["hold_heading"] = R.hold_heading(
-                wrap_angle(self.goal_yaw - s["yaw"]), self.holding(), rc.hold_heading, dt)
+            terms["hold_heading"] = R.hold_heading(heading_error, self.holding(),
+                                                   rc.hold_heading, dt)
         if rc.beside_goal > 0.0:
             terms["beside_goal"] = R.beside_goal(s["bearing_error"], distance,
                                                  rc.beside_goal_inner_m, rc.near_goal_m,
