@@ -441,7 +441,8 @@ def turn_in_place_outcomes(heading_error_rad: float, final_distance_m, fell,
 
 
 def run_turn_in_place(policy_dir: Path, heading_errors_rad, trials: int = 500,
-                      seed: int = 12345, stair_modes=(False, True), progress=None) -> dict:
+                      seed: int = 12345, stair_modes=(False, True), progress=None,
+                      low_base_support_reach_m: float | None = None) -> dict:
     """Turn-in-place cells on the other-terrains tiles: every trial holds position (goal at
     the spawn) with its goal heading ``e`` away, for each ``e`` in ``heading_errors_rad`` and
     each stair mode, for the episode's 6 s. Not in the paper: what the yaw stick alone does."""
@@ -454,15 +455,15 @@ def run_turn_in_place(policy_dir: Path, heading_errors_rad, trials: int = 500,
                          f"{errors}")
     torch.set_num_threads(1)
     policy, contract = load_exported(policy_dir)
-    config = evaluation_config(contract)
+    config = evaluation_config(contract, low_base_support_reach_m)
     config.task.hold_position_fraction = 1.0
+    progress_s = range(1, int(round(config.task.episode_length_s)))
     cells = []
     for mode in stair_modes:
         for e in errors:
             config.task.hold_heading_error_rad = [e, e]
             cell = evaluate_cell(policy, contract, config, "other", None, mode, trials, seed)
             table = cell.pop("per_trial")
-            progress_s = range(1, int(round(config.task.episode_length_s)))
             outcome = turn_in_place_outcomes(
                 e, table["final_distance_m"], table["fell"], table["final_heading_error_rad"],
                 np.stack([table[f"distance_at_{t}s_m"] for t in progress_s], axis=1),
@@ -475,6 +476,7 @@ def run_turn_in_place(policy_dir: Path, heading_errors_rad, trials: int = 500,
                 progress(outcome)
     return {"policy": str(policy_dir), "fingerprint": contract.fingerprint, "trials": trials,
             "seed": seed, "success_radius_m": config.task.success_radius_m,
+            "low_base_support_reach_m": config.task.low_base_support_reach_m,
             "turned_radius_rad": TURNED_RADIUS_RAD, "turn_in_place": cells}
 
 
@@ -788,13 +790,19 @@ def run_turn(args) -> int:
                   f"{100 * cell['turned_rate']:.1f}% ({cell['trials']} trials, {cell['wall_s']} s)",
                   file=sys.stderr, flush=True)
 
-    if args.per_trial is not None or args.hold_first_s > 0.0:
-        print("ascento eval: --turn-in-place takes neither --per-trial nor --hold-first-s",
-              file=sys.stderr)
+    # The protocol's options that the probe has no use for: refused, not silently ignored.
+    unused = [flag for flag, given in (
+        ("--per-trial", args.per_trial is not None), ("--hold-first-s", args.hold_first_s > 0.0),
+        ("--hold-keeps-stair-mode", args.hold_keeps_stair_mode),
+        ("--heights", args.heights is not None), ("--no-other", args.no_other)) if given]
+    if unused:
+        print(f"ascento eval: --turn-in-place does not take {', '.join(unused)} (it runs on "
+              "the other-terrains tiles only)", file=sys.stderr)
         return 2
     try:
         result = run_turn_in_place(args.policy, args.turn_in_place, args.trials, args.seed,
-                                   progress=progress)
+                                   progress=progress,
+                                   low_base_support_reach_m=args.low_base_support_reach_m)
     except (ContractError, FileNotFoundError, ValueError) as error:
         print(f"ascento eval: {error}", file=sys.stderr)
         return 2

@@ -113,3 +113,16 @@ def test_eval_command_writes_and_records_the_probe_and_the_protocol_keeps_it(tmp
     bad = parser.parse_args(["eval", "--policy", str(tmp_path), "--turn-in-place", "0.8",
                              "--hold-first-s", "1"])
     assert bad.func(bad) == 2
+    for extra in (["--heights", "0.14"], ["--no-other"], ["--per-trial", str(tmp_path / "t.csv")]):
+        bad = parser.parse_args(["eval", "--policy", str(tmp_path), "--turn-in-place", "0.8",
+                                 *extra])
+        assert bad.func(bad) == 2, extra
+        assert extra[0] in capsys.readouterr().err
+
+
+def test_the_probe_measures_falls_with_the_low_base_reach_it_is_given(tmp_path):
+    export_random_actor(tmp_path)
+    assert run_turn_in_place(tmp_path, [0.4], trials=2, stair_modes=(False,),
+                             low_base_support_reach_m=0.0)["low_base_support_reach_m"] == 0.0
+    assert run_turn_in_place(tmp_path, [0.4], trials=2,
+                             stair_modes=(False,))["low_base_support_reach_m"] > 0.0
