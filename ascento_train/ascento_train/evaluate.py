@@ -143,6 +143,10 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
     recent_path = np.zeros((recent_steps, trials))
     heading_error = np.full(trials, np.nan)
     last_xy = env.physics.qpos[:, :2].copy()
+    # With a hold first: how far the trial had turned from its held heading (the spawn's) and
+    # driven from its spawn when the go came, the state the climb starts from.
+    heading_error_at_go = np.full(trials, np.nan)
+    drift_at_go = np.full(trials, np.nan)
     t0 = time.monotonic()
     with torch.inference_mode():
         for _ in range(int(env.episode_steps.max())):
@@ -164,6 +168,12 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             heading_error = np.where(running, wrap_angle(env.goal_yaw - yaw_from_quat(
                 env.physics.qpos[:, 3:7])), heading_error)
             last_xy = xy.copy()
+            # The go has just replaced the held goal (the spawn and its heading): measure
+            # against the spawn heading, on the state the first step after the go starts from.
+            at_go = running & (env.go_step > 0) & (env.step_count == env.go_step)
+            heading_error_at_go[at_go] = np.abs(wrap_angle(
+                yaw_from_quat(env.physics.qpos[at_go, 3:7]) - spawn_yaw[at_go]))
+            drift_at_go[at_go] = np.linalg.norm(xy[at_go] - env.spawn_xy[at_go], axis=1)
             since_go_s = (env.step_count - env.go_step) * env.dt
             for j, t in enumerate(progress_s):
                 now = running & (np.abs(since_go_s - t) < 0.5 * env.dt)
@@ -194,6 +204,8 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
                             for i, name in enumerate(TERMINATION_CAUSES) if (cause == i).any()},
             "yaw_rate_abs_p50_rad_s": float(np.nanmedian(yaw_rate)),
             "spinning_rate": float((yaw_rate > SPINNING_YAW_RATE_RAD_S).mean())}
+    if hold_first_s > 0.0:
+        cell.update(hold_outcomes(success, heading_error_at_go, drift_at_go))
     # The levels were set above and an evaluation env never moves them.
     trial_kinds = [terrains[level].kind for level in env.curriculum.levels]
     if riser_x is not None:
@@ -214,8 +226,40 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
         "final_bearing_error_rad": bearing_error, "yaw_rate_abs_mean_rad_s": yaw_rate,
         "path_length_m": path_length, "last_second_path_m": recent_path.sum(axis=0),
         "final_heading_error_rad": heading_error,
+        "heading_error_at_go_rad": heading_error_at_go, "drift_at_go_m": drift_at_go,
         **{f"distance_at_{t}s_m": distance_at_s[:, j] for j, t in enumerate(progress_s)}}
     return cell
+
+
+# Bins of |heading - held heading| at the go of a hold-first trial (rad). Found with them on
+# ascento_stairs_v12 (600 trials of 14 cm after a 2 s hold): 68 / 60 / 41 / 10 % success.
+HOLD_HEADING_BINS_RAD = ((0.0, 0.1), (0.1, 0.25), (0.25, 0.5), (0.5, np.inf))
+
+
+def hold_outcomes(success, heading_error_at_go_rad, drift_at_go_m) -> dict:
+    """How a cell's trials stood when the go came after ``--hold-first-s``: the p50 / p90 of
+    |heading - held heading| (rad) and of the distance from the spawn (m), over the trials still
+    running at the go (a trial that fell while holding has NaN and counts in no bin), and the
+    success rate by ``HOLD_HEADING_BINS_RAD``. Why: after a 2 s hold ascento_stairs_v12 faced
+    a median 0.34 rad off its step, and that heading decided the climb."""
+    error = np.asarray(heading_error_at_go_rad, dtype=np.float64)
+    drift = np.asarray(drift_at_go_m, dtype=np.float64)
+    success = np.asarray(success, dtype=bool)
+    held = np.isfinite(error)
+
+    def quantile(values, q):
+        return float(np.quantile(values[held], q)) if held.any() else None
+
+    bins = []
+    for lo, hi in HOLD_HEADING_BINS_RAD:
+        m = held & (error >= lo) & (error < hi)
+        bins.append({"lo_rad": lo, "hi_rad": None if np.isinf(hi) else hi, "trials": int(m.sum()),
+                     "success_rate": float(success[m].mean()) if m.any() else None})
+    return {"held_to_go_trials": int(held.sum()),
+            "heading_error_at_go_p50_rad": quantile(error, 0.5),
+            "heading_error_at_go_p90_rad": quantile(error, 0.9),
+            "drift_at_go_p50_m": quantile(drift, 0.5), "drift_at_go_p90_m": quantile(drift, 0.9),
+            "success_by_heading_at_go": bins}
 
 
 # Goal-direction bins of an other-terrains cell, by |bearing of the goal from the spawn heading|:
@@ -614,6 +658,24 @@ def markdown_table(result: dict, name: str = "") -> str:
                 "-" if bins[n]["success_rate"] is None else
                 f"{100 * bins[n]['success_rate']:.1f} / {100 * bins[n]['fall_rate']:.1f} "
                 f"({bins[n]['trials']})" for n in names) + f" | {left} |")
+    hold_cells = [c for c in result["cells"] if "success_by_heading_at_go" in c]
+    if hold_cells:
+        bin_names = [f"{lo:g}-{hi:g}" if np.isfinite(hi) else f"> {lo:g}"
+                     for lo, hi in HOLD_HEADING_BINS_RAD]
+        lines += ["", "At the go, after the hold (over the trials still up then): |heading - held "
+                  "heading| and distance from the spawn, and the success rate by that heading "
+                  "error (% of the bin's trials, trials in brackets):", "",
+                  "| cell | stair mode | heading error p50 / p90 (rad) | drift p50 / p90 (m) | "
+                  + " | ".join(f"{name} rad" for name in bin_names) + " |",
+                  "|" + "---|" * (4 + len(bin_names))]
+        for c in hold_cells:
+            where = "other terrains" if c["height_m"] is None else f"{round(c['height_m'] * 100)} cm"
+            lines.append(
+                f"| {where} | {'on' if c['stair_mode'] else 'off'} | "
+                f"{_number(c['heading_error_at_go_p50_rad'])} / {_number(c['heading_error_at_go_p90_rad'])} | "
+                f"{_number(c['drift_at_go_p50_m'])} / {_number(c['drift_at_go_p90_m'])} | "
+                + " | ".join(f"{_pct(b['success_rate'])} ({b['trials']})"
+                             for b in c["success_by_heading_at_go"]) + " |")
     cause_cells = [c for c in result["cells"] if "fall_causes" in c]
     if cause_cells:
         from ascento_train.env import TERMINATION_CAUSES

@@ -97,3 +97,42 @@ def test_the_hold_can_keep_the_stair_mode_so_that_only_the_goal_changes():
     env.hold_keeps_stair_mode = False
     env.reset()
     assert (env.stair_mode == 0.0).all() and (env.pending_stair_mode == 1.0).all()
+
+
+def test_hold_outcomes_bin_the_trials_by_their_heading_at_the_go():
+    from ascento_train.evaluate import hold_outcomes
+
+    error = [0.05, 0.05, 0.2, 0.3, 0.4, 0.9, np.nan]
+    drift = [0.01, 0.02, 0.03, 0.04, 0.05, 0.06, np.nan]
+    success = [True, False, True, True, False, False, False]
+    out = hold_outcomes(success, error, drift)
+    assert out["held_to_go_trials"] == 6
+    assert out["heading_error_at_go_p50_rad"] == pytest.approx(0.25)
+    assert out["drift_at_go_p50_m"] == pytest.approx(0.035)
+    assert out["heading_error_at_go_p90_rad"] == pytest.approx(0.65)
+    assert [b["trials"] for b in out["success_by_heading_at_go"]] == [2, 1, 2, 1]
+    assert [b["success_rate"] for b in out["success_by_heading_at_go"]] == [0.5, 1.0, 0.5, 0.0]
+    assert out["success_by_heading_at_go"][-1]["hi_rad"] is None
+    empty = hold_outcomes([False], [np.nan], [np.nan])
+    assert empty["heading_error_at_go_p50_rad"] is None
+    assert all(b["success_rate"] is None for b in empty["success_by_heading_at_go"])
+
+
+def test_eval_hold_first_measures_the_heading_at_the_go_against_the_spawn_heading(tmp_path):
+    export_random_actor(tmp_path)
+    per_trial = []
+    result = run_protocol(tmp_path, trials=6, heights=(0.14,), include_other=False,
+                          stair_modes=(True,), hold_first_s=0.3, per_trial=per_trial)
+    cell, table = per_trial[0]
+    error, drift = np.asarray(table["heading_error_at_go_rad"]), np.asarray(table["drift_at_go_m"])
+    up = np.isfinite(error)
+    assert up.any() and cell["held_to_go_trials"] == int(up.sum())
+    assert (error[up] >= 0).all() and (error[up] <= np.pi).all() and (drift[up] >= 0).all()
+    # A random actor moves in 0.3 s: a measure that reads 0 everywhere measured nothing.
+    assert drift[up].max() > 0.0 and error[up].max() > 0.0
+    assert sum(b["trials"] for b in cell["success_by_heading_at_go"]) == int(up.sum())
+    from ascento_train.evaluate import markdown_table
+    assert "At the go, after the hold" in markdown_table(result)
+    no_hold = run_protocol(tmp_path, trials=2, heights=(0.14,), include_other=False,
+                           stair_modes=(True,))
+    assert "success_by_heading_at_go" not in no_hold["cells"][0]
