@@ -11,7 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ascento_core.math3d import yaw_from_quat
 from ascento_policy.actions import ActionDecoder
+from ascento_policy.heading_hold import HeadingHold
 from ascento_policy.observation import (ImuSample, JointSample, ObservationBuilder,
                                         ObservationError, TeleopCommand, tilt_rad,
                                         yaw_rate_rad_s)
@@ -55,6 +57,7 @@ class PolicyController:
             orientation_fallback=settings.imu.orientation_fallback,
             joint_velocity_source=settings.joint_velocity_source)
         self.decoder = ActionDecoder(self.contract, robot)
+        self.heading_hold = HeadingHold(settings.heading_hold)
         self.safety = SafetySupervisor(settings.safety, self.period_s, shadow=self.shadow,
                                        start_s=start_s)
         self.last_action = np.zeros(self.contract.action_size)
@@ -80,6 +83,13 @@ class PolicyController:
             height = height + stop_progress * (lowest - height)
         return TeleopCommand(goal_xy_m=np.zeros(2), heading_error_rad=0.0,
                              height_command_m=height, stair_mode=teleop.stair_mode)
+
+    def _base_yaw_rad(self, imu: ImuSample) -> float | None:
+        """The base's yaw from the IMU's orientation; None without one (no yaw is known)."""
+        if imu.orientation_wxyz is None:
+            return None
+        quat, _ = self.builder.base_orientation(imu)
+        return float(yaw_from_quat(quat))
 
     def rehearse(self, imu: ImuSample | None, joints: JointSample | None,
                  teleop: TeleopCommand) -> None:
@@ -121,9 +131,13 @@ class PolicyController:
                 np.zeros(self.contract.action_size)
             built = time.perf_counter()
             try:
-                observation = self.builder.build(
-                    imu, joints, self.effective_teleop(teleop, phase, stop_progress),
-                    last_action, self.period_s)
+                held = self.effective_teleop(teleop, phase, stop_progress)
+                if safety.policy_active:
+                    held = self.heading_hold.resolve(held, self._base_yaw_rad(imu))
+                else:
+                    self.heading_hold.release()
+                observation = self.builder.build(imu, joints, held, last_action,
+                                                 self.period_s)
                 tilt = tilt_rad(self.builder.last_projected_gravity)
                 # Both in the base frame (the IMU's mount rotation applied).
                 yaw_rate = yaw_rate_rad_s(self.builder.last_projected_gravity,

@@ -476,6 +476,8 @@ class PolicyNode(GuardedCallbacks, Node):
             "goal_direction_clipped": c.builder.counters.goal_direction_clipped,
             "orientation_fallback_used": c.builder.counters.orientation_fallback_used,
             "velocity_first_sample": c.builder.counters.velocity_first_sample,
+            "heading_hold_latched": c.heading_hold.counters.latched,
+            "heading_hold_no_yaw": c.heading_hold.counters.no_yaw,
             **self.counters,
             # How the process was stopped (ascento_core.callback_guard), not faults.
             **self.callback_guard.summary(),

@@ -86,6 +86,11 @@ class PolicySettings:
         "(position change over the last control period, as on the paper's robot) or "
         "'measured' (joint_states.velocity)",
         check=one_of("contract", "finite_difference", "measured"))
+    heading_hold: bool = field(
+        True, "at rest (goal 0, 0 and heading error 0, as the joystick's sticks at rest send) "
+        "feed the actor the heading error to the yaw the IMU read when the sticks came to rest, "
+        "as training's hold-position goals are fixed in the world (ascento_policy.heading_hold); "
+        "false = pass the command's heading error 0 through")
     auto_start: bool = field(
         False, "request STAND_UP as soon as sensors are fresh (sim runs, benchmarks); on the "
         "robot leave false and call policy/start")

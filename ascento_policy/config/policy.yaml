@@ -5,6 +5,7 @@ policy:
   metadata_path: ""         # '' = metadata.json beside the model
   mode: normal              # normal | shadow (never commands; publishes policy/shadow_joint_commands)
   joint_velocity_source: contract   # contract | finite_difference | measured
+  heading_hold: true        # at rest, hold the yaw the sticks came to rest at (training's hold goal)
   auto_start: false         # true: STAND_UP as soon as sensors are fresh (sim, benchmarks)
   warmup_inferences: 20
   diagnostics_period_s: 1.0
