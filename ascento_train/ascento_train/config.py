@@ -97,6 +97,15 @@ class TaskConfig:
                                                   "the first step", _positive_range_pair)
     spawn_yaw_noise_rad: float = field(0.1, "stairs: spawn/goal yaw within +-this of facing "
                                        "the step", non_negative)
+    stairs_spawn_yaw_wide_fraction: float = field(
+        0.0, "fraction of the stairs episodes whose spawn yaw is turned away from facing the "
+        "step by a magnitude drawn from stairs_spawn_yaw_wide_rad, either sign (the goal's "
+        "heading keeps spawn_yaw_noise_rad): an operator's robot, or one that turned while it "
+        "held, does not face the step within 0.1 rad (0 = the paper's spawn)", in_range(0, 1))
+    stairs_spawn_yaw_wide_rad: list[float] = field(
+        [0.1, 0.6], "magnitude range of the wide spawn yaw, rad",
+        lambda v: _range_pair(v) or (None if 0.0 <= v[0] and v[1] <= math.pi
+                                     else f"must lie within [0, pi], got {v}"))
     goal_radius_m: float = field(1.0, "other terrains: goal within this radius of the spawn",
                                  positive)
     goal_beyond_top_edge_m: list[float] = field([0.3, 0.8], "stairs: goal this far beyond the "

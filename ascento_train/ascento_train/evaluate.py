@@ -395,6 +395,7 @@ def evaluation_config(contract, low_base_support_reach_m: float | None = None):
     config.actions.clip = contract.action_clip
     config.ablation.no_bool = False
     config.task.hold_position_fraction = 0.0
+    config.task.stairs_spawn_yaw_wide_fraction = 0.0  # the paper's spawn (--spawn-yaw-rad: all)
     # A cell is one column of its own tiles: the training's share of envs per column is moot.
     config.terrain.column_env_weights = []
     return config
@@ -404,19 +405,26 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
                  heights=STEP_HEIGHTS_M, include_other: bool = True, stair_modes=(True, False),
                  progress=None, low_base_support_reach_m: float | None = None,
                  hold_first_s: float = 0.0, hold_keeps_stair_mode: bool = False,
-                 per_trial: list | None = None) -> dict:
+                 per_trial: list | None = None, spawn_yaw_rad: float | None = None) -> dict:
     """The protocol's cells for the exported actor in ``policy_dir``. ``per_trial``: a list
     that gets one ``(cell summary, {column: per-trial values})`` pair per cell; the summaries
-    in the result never carry the per-trial values."""
+    in the result never carry the per-trial values. ``spawn_yaw_rad``: every step trial
+    spawns turned this far from facing the step, either sign (None = the paper's +-0.1 rad; the
+    other terrains' spawn headings are random either way)."""
     from ascento_train.export import load_exported
 
     if not hold_first_s >= 0.0:
         raise ValueError(f"--hold-first-s must be >= 0 s, got {hold_first_s}")
     if hold_keeps_stair_mode and hold_first_s == 0.0:
         raise ValueError("--hold-keeps-stair-mode needs --hold-first-s > 0")
+    if spawn_yaw_rad is not None and not 0.0 <= spawn_yaw_rad <= np.pi:
+        raise ValueError(f"--spawn-yaw-rad must lie within [0, pi], got {spawn_yaw_rad}")
     torch.set_num_threads(1)
     policy, contract = load_exported(policy_dir)
     config = evaluation_config(contract, low_base_support_reach_m)
+    if spawn_yaw_rad is not None:
+        config.task.stairs_spawn_yaw_wide_fraction = 1.0
+        config.task.stairs_spawn_yaw_wide_rad = [float(spawn_yaw_rad), float(spawn_yaw_rad)]
     stair_mode_note = None
     if trained_without_stair_mode(contract) and True in stair_modes:
         # Its network saw stair_mode = 0 only, so a 1 measures nothing it was trained for
@@ -446,6 +454,7 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
             "low_base_support_reach_m": config.task.low_base_support_reach_m,
             "hold_first_s": float(hold_first_s),
             "hold_keeps_stair_mode": bool(hold_keeps_stair_mode),
+            "spawn_yaw_rad": None if spawn_yaw_rad is None else float(spawn_yaw_rad),
             "stair_mode_note": stair_mode_note, "ablations": trained_ablations(contract),
             "cells": cells}
 
@@ -783,6 +792,9 @@ def write_outputs(policy_dir: Path, result: dict, name: str, stem: str = "eval")
                 else "stair mode off")
         title += (f"Every trial first held position for {result['hold_first_s']:g} s with {mode}, "
                   "then got its cell's goal and stair mode (`--hold-first-s`).\n\n")
+    if result.get("spawn_yaw_rad") is not None:
+        title += (f"Every step trial spawned turned {result['spawn_yaw_rad']:g} rad from facing "
+                  "the step, either side (`--spawn-yaw-rad`; the paper: within 0.1 rad).\n\n")
     (policy_dir / f"{stem}.json").write_text(json.dumps(result, indent=2) + "\n")
     (policy_dir / f"{stem}.md").write_text(title + markdown_table(result, name)
                                         + f"\nPlot: {stem}.png (groups = cells left to right: "
@@ -808,6 +820,10 @@ def run(args) -> int:
 
     if args.turn_in_place is not None:
         return run_turn(args)
+    if args.spawn_yaw_rad is not None and args.hold_first_s > 0.0:
+        print("ascento eval: --spawn-yaw-rad and --hold-first-s are two variants of the "
+              "protocol; run them one at a time", file=sys.stderr)
+        return 2
     heights = STEP_HEIGHTS_M if args.heights is None else tuple(args.heights)
     per_trial = [] if args.per_trial is not None else None
     try:
@@ -818,7 +834,7 @@ def run(args) -> int:
                               low_base_support_reach_m=args.low_base_support_reach_m,
                               hold_first_s=args.hold_first_s,
                               hold_keeps_stair_mode=args.hold_keeps_stair_mode,
-                              per_trial=per_trial)
+                              per_trial=per_trial, spawn_yaw_rad=args.spawn_yaw_rad)
     except (ContractError, FileNotFoundError, ValueError) as error:
         print(f"ascento eval: {error}", file=sys.stderr)
         return 2
@@ -828,15 +844,20 @@ def run(args) -> int:
     if result["stair_mode_note"]:
         print(f"[eval] {args.policy}: {result['stair_mode_note']}", file=sys.stderr)
     hold_first = args.hold_first_s > 0.0
+    oblique = args.spawn_yaw_rad is not None
+    # One variant of the protocol at a time, each with its own files and record key.
+    stem, key = (("eval_hold_first", "hold_first") if hold_first else
+                 ("eval_spawn_yaw", "spawn_yaw") if oblique else ("eval", None))
     if not args.no_write:
-        write_outputs(args.policy, result, Path(args.policy).name,
-                      stem="eval_hold_first" if hold_first else "eval")
+        write_outputs(args.policy, result, Path(args.policy).name, stem=stem)
         if args.record:
             from ascento_train.export import update_evaluation
             record = {"cells": result["cells"], "trials": result["trials"], "seed": result["seed"]}
             if hold_first:
                 record["hold_first_s"] = args.hold_first_s
-            update_evaluation(args.policy, record, key="hold_first" if hold_first else None)
+            if oblique:
+                record["spawn_yaw_rad"] = args.spawn_yaw_rad
+            update_evaluation(args.policy, record, key=key)
     if args.json:
         print(json.dumps(result))
     else:
@@ -856,6 +877,7 @@ def run_turn(args) -> int:
     unused = [flag for flag, given in (
         ("--per-trial", args.per_trial is not None), ("--hold-first-s", args.hold_first_s > 0.0),
         ("--hold-keeps-stair-mode", args.hold_keeps_stair_mode),
+        ("--spawn-yaw-rad", args.spawn_yaw_rad is not None),
         ("--heights", args.heights is not None), ("--no-other", args.no_other)) if given]
     if unused:
         print(f"ascento eval: --turn-in-place does not take {', '.join(unused)} (it runs on "
@@ -901,6 +923,10 @@ def add_protocol_arguments(parser, *, trials: int, heights_m) -> None:
     parser.add_argument("--hold-keeps-stair-mode", action="store_true",
                         help="with --hold-first-s: the cell's stair mode holds from the start, "
                         "only the goal changes at the go")
+    parser.add_argument("--spawn-yaw-rad", type=float, default=None, metavar="RAD",
+                        help="every step trial spawns turned this far from facing the step, "
+                        "either side (the paper: within 0.1 rad): a robot lined up by eye, or "
+                        "one that turned while it held")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 

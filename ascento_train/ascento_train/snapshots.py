@@ -78,7 +78,8 @@ def pick_best(rows: list[dict], min_other: float, max_spinning: float = 1.0) -> 
 
 def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other: bool,
                       low_base_support_reach_m: float | None = None,
-                      hold_first_s: float = 0.0, hold_keeps_stair_mode: bool = False) -> dict:
+                      hold_first_s: float = 0.0, hold_keeps_stair_mode: bool = False,
+                      spawn_yaw_rad: float | None = None) -> dict:
     from ascento_train.evaluate import run_protocol
     from ascento_train.export import export_checkpoint
 
@@ -88,7 +89,8 @@ def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other
                             stair_modes=(True,),
                             low_base_support_reach_m=low_base_support_reach_m,
                             hold_first_s=hold_first_s,
-                            hold_keeps_stair_mode=hold_keeps_stair_mode)
+                            hold_keeps_stair_mode=hold_keeps_stair_mode,
+                            spawn_yaw_rad=spawn_yaw_rad)
 
 
 AVERAGES_DIR = "averages"
@@ -152,7 +154,7 @@ def run(args) -> int:
     for iteration, path in snapshots:
         result = evaluate_snapshot(path, args.trials, args.seed, heights, not args.no_other,
                                    args.low_base_support_reach_m, args.hold_first_s,
-                                   args.hold_keeps_stair_mode)
+                                   args.hold_keeps_stair_mode, args.spawn_yaw_rad)
         rows.append(summarize(iteration, path, result))
         if result.get("stair_mode_note") and not args.json:
             print(f"[select] iteration {iteration}: {result['stair_mode_note']}",
@@ -166,6 +168,7 @@ def run(args) -> int:
         export_checkpoint(Path(best["checkpoint"]), args.export_best)
     out = {"run_dir": str(args.run_dir), "trials": args.trials, "seed": args.seed,
            "hold_first_s": args.hold_first_s, "hold_keeps_stair_mode": args.hold_keeps_stair_mode,
+           "spawn_yaw_rad": args.spawn_yaw_rad,
            "heights_m": list(heights), "min_other": args.min_other,
            "max_spinning": args.max_spinning, "average": args.average, "rows": rows, "best": best,
            "exported_to": str(args.export_best) if best is not None and args.export_best else None}

@@ -1,0 +1,93 @@
+"""Oblique stairs spawns (task.stairs_spawn_yaw_wide_*): a share of the stairs episodes start
+turned away from the step, and the paper's protocol never does."""
+import numpy as np
+import pytest
+
+from ascento_core.math3d import yaw_from_quat
+from ascento_train.env import AscentoStairEnv
+
+from conftest import small_config
+
+
+def oblique_config(fraction, wide_rad=(0.4, 0.6), **task):
+    return small_config(task={"stairs_spawn_yaw_wide_fraction": fraction,
+                              "stairs_spawn_yaw_wide_rad": list(wide_rad),
+                              "hold_position_fraction": 0.0, **task},
+                        terrain={"columns": ["stairs", "slope"], "num_levels": 2,
+                                 "column_env_weights": [1.0, 1.0]},
+                        ppo={"num_envs": 256})
+
+
+def spawn_yaws(env):
+    stairs = env.tiles.stairs[env.tile_ids].astype(bool)
+    return yaw_from_quat(env.physics.qpos[:, 3:7]), stairs
+
+
+def test_a_fraction_of_the_stairs_spawns_is_turned_by_the_range_either_sign():
+    env = AscentoStairEnv(oblique_config(0.5))
+    yaw, stairs = spawn_yaws(env)
+    assert stairs.sum() > 50 and (~stairs).sum() > 50
+    on_stairs = np.abs(yaw[stairs])
+    wide = on_stairs > env.cfg.task.spawn_yaw_noise_rad + 1e-9
+    assert 0.3 < wide.mean() < 0.7, f"about half turned, got {wide.mean():.2f}"
+    assert on_stairs[wide].min() >= 0.4 - 1e-9 and on_stairs[wide].max() <= 0.6 + 1e-9
+    assert (yaw[stairs][wide] > 0).any() and (yaw[stairs][wide] < 0).any()
+    # The goal's heading still faces up the step.
+    assert np.abs(env.goal_yaw[stairs]).max() <= env.cfg.task.spawn_yaw_noise_rad + 1e-9
+
+
+def test_the_default_keeps_the_paper_spawn_and_draws_nothing():
+    paper = AscentoStairEnv(oblique_config(0.0), seed=3)
+    yaw, stairs = spawn_yaws(paper)
+    assert np.abs(yaw[stairs]).max() <= paper.cfg.task.spawn_yaw_noise_rad + 1e-9
+    # Same seed, no draw: the same episodes as a config without the keys.
+    plain = AscentoStairEnv(small_config(task={"hold_position_fraction": 0.0},
+                                         terrain={"columns": ["stairs", "slope"], "num_levels": 2,
+                                                  "column_env_weights": [1.0, 1.0]},
+                                         ppo={"num_envs": 256}), seed=3)
+    np.testing.assert_array_equal(plain.physics.qpos, paper.physics.qpos)
+
+
+@pytest.mark.parametrize("key, value", [("stairs_spawn_yaw_wide_fraction", 1.5),
+                                        ("stairs_spawn_yaw_wide_rad", [0.6, 0.1]),
+                                        ("stairs_spawn_yaw_wide_rad", [0.1, 4.0])])
+def test_bad_values_fail_at_startup_naming_the_key(key, value):
+    with pytest.raises(Exception, match=key):
+        small_config(task={key: value})
+
+
+def test_the_protocol_spawns_as_the_paper_whatever_the_actor_was_trained_with(tmp_path):
+    from types import SimpleNamespace
+
+    from ascento_train.evaluate import evaluation_config
+    from ascento_train.export import export_random_actor
+
+    contract = export_random_actor(tmp_path)
+    # An actor's metadata records its training config (train.py's checkpoint "config").
+    recorded = SimpleNamespace(**{**vars(contract),
+                                  "training": {"config": oblique_config(0.5).to_dict()}})
+    assert evaluation_config(recorded).task.stairs_spawn_yaw_wide_fraction == 0.0
+
+
+def test_eval_spawn_yaw_turns_every_step_trial_by_that_much(tmp_path):
+    from ascento_train.evaluate import run_protocol
+    from ascento_train.export import export_random_actor
+
+    export_random_actor(tmp_path)
+
+    def bearings(**kwargs):
+        per_trial = []
+        result = run_protocol(tmp_path, trials=16, heights=(0.14,), include_other=False,
+                              stair_modes=(True,), per_trial=per_trial, **kwargs)
+        return result, np.asarray(per_trial[0][1]["start_goal_bearing_rad"])
+
+    result, turned = bearings(spawn_yaw_rad=0.7)
+    assert result["spawn_yaw_rad"] == 0.7
+    # The goal lies ahead within ~0.3 rad of facing the step, so the bearing from a spawn
+    # turned 0.7 rad is 0.4-1.0 rad, on both sides.
+    assert np.abs(turned).min() > 0.35 and (turned > 0).any() and (turned < 0).any()
+    result, paper = bearings()
+    assert result["spawn_yaw_rad"] is None and np.abs(paper).max() < 0.35
+    with pytest.raises(ValueError, match="spawn-yaw-rad"):
+        run_protocol(tmp_path, trials=2, heights=(0.14,), include_other=False,
+                     spawn_yaw_rad=-0.1)
