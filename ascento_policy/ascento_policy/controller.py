@@ -131,12 +131,12 @@ class PolicyController:
                 np.zeros(self.contract.action_size)
             built = time.perf_counter()
             try:
-                held = self.effective_teleop(teleop, phase, stop_progress)
+                command_in = self.effective_teleop(teleop, phase, stop_progress)
                 if safety.policy_active:
-                    held = self.heading_hold.resolve(held, self._base_yaw_rad(imu))
+                    command_in = self.heading_hold.resolve(command_in, self._base_yaw_rad(imu))
                 else:
                     self.heading_hold.release()
-                observation = self.builder.build(imu, joints, held, last_action,
+                observation = self.builder.build(imu, joints, command_in, last_action,
                                                  self.period_s)
                 tilt = tilt_rad(self.builder.last_projected_gravity)
                 # Both in the base frame (the IMU's mount rotation applied).

@@ -353,7 +353,7 @@ class AscentoStairEnv:
         goal_xy = np.zeros((k, 2))
         spawn_yaw = rng.uniform(-np.pi, np.pi, size=k)
         goal_yaw = rng.uniform(-np.pi, np.pi, size=k)
-        stairs = np.zeros(k, dtype=bool)
+        on_step_tile = np.zeros(k, dtype=bool)
         for j, tile_id in enumerate(tile_ids):
             info = self.tiles.tiles[tile_id].terrain.info
             if "step_x_m" in info:
@@ -366,7 +366,7 @@ class AscentoStairEnv:
                               spawn_xy[j, 1] + rng.uniform(-0.2, 0.2))
                 spawn_yaw[j] = rng.uniform(-task.spawn_yaw_noise_rad, task.spawn_yaw_noise_rad)
                 goal_yaw[j] = rng.uniform(-task.spawn_yaw_noise_rad, task.spawn_yaw_noise_rad)
-                stairs[j] = True
+                on_step_tile[j] = True
             else:
                 centre = np.asarray(info.get("spawn_xy_m", (0.0, 0.0)), dtype=np.float64)
                 radius = float(info.get("goal_radius_m", task.goal_radius_m))
@@ -374,9 +374,9 @@ class AscentoStairEnv:
                 r = radius * np.sqrt(rng.random())
                 a = rng.uniform(-np.pi, np.pi)
                 goal_xy[j] = centre + r * np.array([np.cos(a), np.sin(a)])
-        if task.stairs_spawn_yaw_wide_fraction > 0.0 and stairs.any():
+        if task.stairs_spawn_yaw_wide_fraction > 0.0 and on_step_tile.any():
             # Drawn only when asked for, so that the rng stream of earlier runs is unchanged.
-            wide = stairs & (rng.random(k) < task.stairs_spawn_yaw_wide_fraction)
+            wide = on_step_tile & (rng.random(k) < task.stairs_spawn_yaw_wide_fraction)
             lo, hi = task.stairs_spawn_yaw_wide_rad
             magnitude = rng.uniform(lo, hi, size=int(wide.sum()))
             spawn_yaw[wide] = np.where(rng.random(magnitude.size) < 0.5, -magnitude, magnitude)
