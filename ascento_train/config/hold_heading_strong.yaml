@@ -1,4 +1,5 @@
-# Overlaid after hold_heading.yaml, resumed from models/checkpoints/ascento_hold_wip.
+# Overlaid after hold_heading.yaml, resumed from models/checkpoints/ascento_hold_wip (runs/a28,
+# 125 iterations: no movement, docs/training.md).
 # Why (2026-12-22): under hold_heading 1.0 the episode sum of hold_heading stayed at -0.57 to
 # -0.70 over runs/a27's 406 iterations, and the heading at the go after a 2 s hold was still
 # p50 0.43 rad at iteration 13500: against reward #1's spread (0 to 10 per episode) a cost of
