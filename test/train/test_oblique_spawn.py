@@ -91,3 +91,27 @@ def test_eval_spawn_yaw_turns_every_step_trial_by_that_much(tmp_path):
     with pytest.raises(ValueError, match="spawn-yaw-rad"):
         run_protocol(tmp_path, trials=2, heights=(0.14,), include_other=False,
                      spawn_yaw_rad=-0.1)
+
+
+def test_eval_command_writes_and_records_the_turned_spawn_apart_from_the_protocol(tmp_path, capsys):
+    import argparse
+    import json
+
+    from ascento_core.contract import load_contract
+    from ascento_train.evaluate import add_parser
+    from ascento_train.export import export_random_actor
+
+    export_random_actor(tmp_path)
+    parser = argparse.ArgumentParser()
+    add_parser(parser.add_subparsers())
+    args = parser.parse_args(["eval", "--policy", str(tmp_path), "--spawn-yaw-rad", "0.5",
+                              "--trials", "2", "--heights", "0.14", "--no-other", "--record"])
+    assert args.func(args) == 0
+    assert "turned 0.5 rad" in (tmp_path / "eval_spawn_yaw.md").read_text()
+    assert not (tmp_path / "eval.md").exists(), "the paper protocol's files stay its own"
+    evaluation = load_contract(tmp_path / "metadata.json").evaluation
+    assert evaluation["spawn_yaw"]["spawn_yaw_rad"] == 0.5
+    assert json.loads((tmp_path / "eval_spawn_yaw.json").read_text())["spawn_yaw_rad"] == 0.5
+    both = parser.parse_args(["eval", "--policy", str(tmp_path), "--spawn-yaw-rad", "0.5",
+                              "--hold-first-s", "1"])
+    assert both.func(both) == 2 and "one at a time" in capsys.readouterr().err
