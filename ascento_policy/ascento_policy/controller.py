@@ -11,12 +11,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ascento_core.math3d import yaw_from_quat
 from ascento_policy.actions import ActionDecoder
 from ascento_policy.heading_hold import HeadingHold
 from ascento_policy.observation import (ImuSample, JointSample, ObservationBuilder,
                                         ObservationError, TeleopCommand, tilt_rad,
-                                        yaw_rate_rad_s)
+                                        yaw_rate_rad_s, yaw_single)
 from ascento_policy.safety import SafetySupervisor, SensorHealth, State, TeleopPhase, Transition
 
 
@@ -89,7 +88,7 @@ class PolicyController:
         if imu.orientation_wxyz is None:
             return None
         quat, _ = self.builder.base_orientation(imu)
-        return float(yaw_from_quat(quat))
+        return yaw_single(quat)
 
     def rehearse(self, imu: ImuSample | None, joints: JointSample | None,
                  teleop: TeleopCommand) -> None:
@@ -133,7 +132,8 @@ class PolicyController:
             try:
                 command_in = self.effective_teleop(teleop, phase, stop_progress)
                 if safety.policy_active:
-                    command_in = self.heading_hold.resolve(command_in, self._base_yaw_rad(imu))
+                    command_in = self.heading_hold.resolve(
+                        command_in, lambda: self._base_yaw_rad(imu))
                 else:
                     self.heading_hold.release()
                 observation = self.builder.build(imu, joints, command_in, last_action,

@@ -16,11 +16,8 @@ controlled stop). Any other command passes through and releases the latch.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
-import numpy as np
-
-from ascento_core.math3d import wrap_angle
 from ascento_policy.observation import TeleopCommand
 
 
@@ -38,17 +35,23 @@ class HeadingHold:
 
     @staticmethod
     def at_rest(teleop: TeleopCommand) -> bool:
-        goal = np.asarray(teleop.goal_xy_m, dtype=np.float64).reshape(2)
-        return bool(goal[0] == 0.0 and goal[1] == 0.0 and teleop.heading_error_rad == 0.0)
+        if teleop.heading_error_rad != 0.0:
+            return False
+        goal = teleop.goal_xy_m
+        return bool(goal[0] == 0.0 and goal[1] == 0.0)
 
-    def resolve(self, teleop: TeleopCommand, yaw_rad: float | None) -> TeleopCommand:
+    def resolve(self, teleop: TeleopCommand, yaw_rad) -> TeleopCommand:
         """The command the observation is built from. ``yaw_rad``: the base yaw from the IMU's
-        orientation, None when the IMU reports none (the accelerometer fallback knows no yaw)."""
+        orientation, or a function returning it (called only at rest, so that a moving command
+        costs no yaw); None when the IMU reports none (the accelerometer fallback knows no
+        yaw)."""
         if not self.enabled:
             return teleop
         if not self.at_rest(teleop):
             self.held_yaw_rad = None
             return teleop
+        if callable(yaw_rad):
+            yaw_rad = yaw_rad()
         if yaw_rad is None or not math.isfinite(yaw_rad):
             self.counters.no_yaw += 1
             self.held_yaw_rad = None
@@ -56,7 +59,9 @@ class HeadingHold:
         if self.held_yaw_rad is None:
             self.held_yaw_rad = float(yaw_rad)
             self.counters.latched += 1
-        return replace(teleop, heading_error_rad=float(wrap_angle(self.held_yaw_rad - yaw_rad)))
+        error = (self.held_yaw_rad - yaw_rad + math.pi) % (2.0 * math.pi) - math.pi
+        # The constructor, not dataclasses.replace: a third of the cost, once per tick at rest.
+        return TeleopCommand(teleop.goal_xy_m, error, teleop.height_command_m, teleop.stair_mode)
 
     def release(self) -> None:
         """Forget the held yaw (policy not running: the robot may be carried or turned)."""

@@ -312,6 +312,13 @@ def projected_gravity_single(q) -> np.ndarray:
     return np.array([2.0 * (w * y - x * z), -2.0 * (w * x + y * z), 2.0 * (x * x + y * y) - 1.0])
 
 
+def yaw_single(q) -> float:
+    """``ascento_core.math3d.yaw_from_quat`` of one unit quaternion (w, x, y, z), in floats
+    (the heading hold's yaw, once per tick at rest)."""
+    w, x, y, z = (float(v) for v in q)
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
 def yaw_rate_rad_s(projected_gravity: np.ndarray, angular_velocity_rad_s: np.ndarray) -> float:
     """Angular velocity about up (world z): -(unit gravity . omega), both in one body frame
     (gravity points down); equals omega_z when upright."""

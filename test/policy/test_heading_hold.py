@@ -98,3 +98,25 @@ def test_heading_hold_false_keeps_the_command_s_zero(torchscript_actor):
         t = round(t + 0.02, 10)
         result = c.tick(t, *_samples(t, 0.1 * k), REST, t)
     assert c.safety.state == State.RUNNING and result.observation[HEADING][0] == 0.0
+
+
+def test_the_float_yaw_equals_the_training_definition_and_moving_commands_read_no_yaw():
+    from ascento_core.math3d import quat_from_axis_angle, quat_multiply, yaw_from_quat
+    from ascento_policy.observation import yaw_single
+
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        assert yaw_single(q) == pytest.approx(float(yaw_from_quat(q)), abs=1e-12)
+    tilted = quat_multiply(quat_from_yaw(np.array(0.4)),
+                           quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), np.array(0.3)))
+    assert yaw_single(tilted) == pytest.approx(0.4)
+
+    def no_yaw_needed():
+        raise AssertionError("a moving command must not read the yaw")
+
+    hold = HeadingHold()
+    turn = TeleopCommand(heading_error_rad=0.2)
+    assert hold.resolve(turn, no_yaw_needed) is turn
+    assert hold.resolve(REST, lambda: 0.5).heading_error_rad == 0.0 and hold.held_yaw_rad == 0.5
