@@ -16,6 +16,7 @@ controlled stop). Any other command passes through and releases the latch.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from ascento_policy.observation import TeleopCommand
@@ -40,18 +41,17 @@ class HeadingHold:
         goal = teleop.goal_xy_m
         return bool(goal[0] == 0.0 and goal[1] == 0.0)
 
-    def resolve(self, teleop: TeleopCommand, yaw_rad) -> TeleopCommand:
-        """The command the observation is built from. ``yaw_rad``: the base yaw from the IMU's
-        orientation, or a function returning it (called only at rest, so that a moving command
-        costs no yaw); None when the IMU reports none (the accelerometer fallback knows no
-        yaw)."""
+    def resolve(self, teleop: TeleopCommand,
+                read_yaw_rad: Callable[[], float | None]) -> TeleopCommand:
+        """The command the observation is built from. ``read_yaw_rad`` returns the base yaw
+        from the IMU's orientation, None when the IMU reports none (the accelerometer fallback
+        knows no yaw); it is called only at rest, so that a moving command costs no yaw."""
         if not self.enabled:
             return teleop
         if not self.at_rest(teleop):
             self.held_yaw_rad = None
             return teleop
-        if callable(yaw_rad):
-            yaw_rad = yaw_rad()
+        yaw_rad = read_yaw_rad()
         if yaw_rad is None or not math.isfinite(yaw_rad):
             self.counters.no_yaw += 1
             self.held_yaw_rad = None
@@ -59,6 +59,7 @@ class HeadingHold:
         if self.held_yaw_rad is None:
             self.held_yaw_rad = float(yaw_rad)
             self.counters.latched += 1
+        # ascento_core.math3d.wrap_angle in plain floats: a tenth of its cost, once per tick.
         error = (self.held_yaw_rad - yaw_rad + math.pi) % (2.0 * math.pi) - math.pi
         # The constructor, not dataclasses.replace: a third of the cost, once per tick at rest.
         return TeleopCommand(teleop.goal_xy_m, error, teleop.height_command_m, teleop.stair_mode)

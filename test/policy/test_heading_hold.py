@@ -20,36 +20,36 @@ HEADING_SCALE = next(t.scale for t in ACTOR_TERMS if t.name == "heading_error")
 
 def test_at_rest_the_yaw_of_the_first_tick_is_held_and_its_error_fed():
     hold = HeadingHold()
-    assert hold.resolve(REST, 0.3).heading_error_rad == 0.0
-    assert hold.resolve(REST, 0.5).heading_error_rad == pytest.approx(-0.2)
-    assert hold.resolve(REST, 0.1).heading_error_rad == pytest.approx(0.2)
+    assert hold.resolve(REST, lambda: 0.3).heading_error_rad == 0.0
+    assert hold.resolve(REST, lambda: 0.5).heading_error_rad == pytest.approx(-0.2)
+    assert hold.resolve(REST, lambda: 0.1).heading_error_rad == pytest.approx(0.2)
     assert hold.counters.latched == 1
     # Across +-pi the error is the short way round.
     hold = HeadingHold()
-    hold.resolve(REST, 3.1)
-    assert hold.resolve(REST, -3.1).heading_error_rad == pytest.approx(6.2 - 2 * np.pi)
+    hold.resolve(REST, lambda: 3.1)
+    assert hold.resolve(REST, lambda: -3.1).heading_error_rad == pytest.approx(6.2 - 2 * np.pi)
 
 
 def test_a_command_passes_through_and_releases_the_held_yaw():
     hold = HeadingHold()
-    hold.resolve(REST, 0.3)
+    hold.resolve(REST, lambda: 0.3)
     turn = TeleopCommand(heading_error_rad=0.4)
-    assert hold.resolve(turn, 1.0) is turn and hold.held_yaw_rad is None
+    assert hold.resolve(turn, lambda: 1.0) is turn and hold.held_yaw_rad is None
     drive = TeleopCommand(goal_xy_m=np.array([0.5, 0.0]))
-    assert hold.resolve(drive, 1.0).heading_error_rad == 0.0
+    assert hold.resolve(drive, lambda: 1.0).heading_error_rad == 0.0
     # Back at rest: the yaw it came to rest at is held, not the first one.
-    assert hold.resolve(REST, 1.2).heading_error_rad == 0.0
-    assert hold.resolve(REST, 1.0).heading_error_rad == pytest.approx(0.2)
+    assert hold.resolve(REST, lambda: 1.2).heading_error_rad == 0.0
+    assert hold.resolve(REST, lambda: 1.0).heading_error_rad == pytest.approx(0.2)
     assert hold.counters.latched == 2
 
 
 def test_without_a_yaw_or_when_off_the_command_passes_through_and_is_counted():
     hold = HeadingHold()
-    hold.resolve(REST, 0.3)
-    assert hold.resolve(REST, None).heading_error_rad == 0.0
+    hold.resolve(REST, lambda: 0.3)
+    assert hold.resolve(REST, lambda: None).heading_error_rad == 0.0
     assert hold.counters.no_yaw == 1 and hold.held_yaw_rad is None
     off = HeadingHold(enabled=False)
-    assert off.resolve(REST, 0.3) is REST and off.resolve(REST, 0.9) is REST
+    assert off.resolve(REST, lambda: 0.3) is REST and off.resolve(REST, lambda: 0.9) is REST
     assert off.counters.latched == 0
 
 
