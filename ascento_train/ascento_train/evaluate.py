@@ -165,14 +165,13 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             path_length += moved
             slot = (env.step_count % recent_steps, np.arange(trials))
             recent_path[slot] = np.where(running, moved, recent_path[slot])
-            heading_error = np.where(running, wrap_angle(env.goal_yaw - yaw_from_quat(
-                env.physics.qpos[:, 3:7])), heading_error)
+            yaw = yaw_from_quat(env.physics.qpos[:, 3:7])
+            heading_error = np.where(running, wrap_angle(env.goal_yaw - yaw), heading_error)
             last_xy = xy.copy()
             # The go has just replaced the held goal (the spawn and its heading): measure
             # against the spawn heading, on the state the first step after the go starts from.
             at_go = running & (env.go_step > 0) & (env.step_count == env.go_step)
-            heading_error_at_go[at_go] = np.abs(wrap_angle(
-                yaw_from_quat(env.physics.qpos[at_go, 3:7]) - spawn_yaw[at_go]))
+            heading_error_at_go[at_go] = np.abs(wrap_angle(yaw[at_go] - spawn_yaw[at_go]))
             drift_at_go[at_go] = np.linalg.norm(xy[at_go] - env.spawn_xy[at_go], axis=1)
             since_go_s = (env.step_count - env.go_step) * env.dt
             for j, t in enumerate(progress_s):
