@@ -83,13 +83,6 @@ class PolicyController:
         return TeleopCommand(goal_xy_m=np.zeros(2), heading_error_rad=0.0,
                              height_command_m=height, stair_mode=teleop.stair_mode)
 
-    def _base_yaw_rad(self, imu: ImuSample) -> float | None:
-        """The base's yaw from the IMU's orientation; None without one (no yaw is known)."""
-        if imu.orientation_wxyz is None:
-            return None
-        quat, _ = self.builder.base_orientation(imu)
-        return yaw_single(quat)
-
     def rehearse(self, imu: ImuSample | None, joints: JointSample | None,
                  teleop: TeleopCommand) -> None:
         """The observation and inference of a tick on these samples, with no effect on any
@@ -131,13 +124,21 @@ class PolicyController:
             built = time.perf_counter()
             try:
                 command_in = self.effective_teleop(teleop, phase, stop_progress)
+                # The heading hold reads the base orientation only at rest; ``build`` then
+                # reuses it rather than computing it a second time this tick.
+                orientation = None
                 if safety.policy_active:
-                    command_in = self.heading_hold.resolve(
-                        command_in, lambda: self._base_yaw_rad(imu))
+                    def base_yaw_rad() -> float | None:
+                        nonlocal orientation
+                        if imu.orientation_wxyz is None:
+                            return None  # the accelerometer fallback knows no yaw
+                        orientation = self.builder.base_orientation(imu)
+                        return yaw_single(orientation[0])
+                    command_in = self.heading_hold.resolve(command_in, base_yaw_rad)
                 else:
                     self.heading_hold.release()
                 observation = self.builder.build(imu, joints, command_in, last_action,
-                                                 self.period_s)
+                                                 self.period_s, orientation)
                 tilt = tilt_rad(self.builder.last_projected_gravity)
                 # Both in the base frame (the IMU's mount rotation applied).
                 yaw_rate = yaw_rate_rad_s(self.builder.last_projected_gravity,

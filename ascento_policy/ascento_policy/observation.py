@@ -186,11 +186,14 @@ class ObservationBuilder:
 
     # -- the vector ---------------------------------------------------------------------------
     def build(self, imu: ImuSample, joints: JointSample, teleop: TeleopCommand,
-              last_action: np.ndarray, period_s: float) -> np.ndarray:
+              last_action: np.ndarray, period_s: float,
+              orientation: tuple[np.ndarray, bool] | None = None) -> np.ndarray:
         """The contract's observation (float32, observation_size) for this tick.
 
         Call once per control tick: the finite-difference velocity uses the sample of the
-        previous call. Raises ObservationError on NaN/Inf inputs.
+        previous call. Raises ObservationError on NaN/Inf inputs. ``orientation``: what
+        ``base_orientation(imu)`` returned for this same sample, when the caller already
+        computed it this tick (the controller's heading hold at rest); None computes it here.
         """
         inputs_checked = (("imu.angular_velocity", imu.angular_velocity_rad_s),
                           ("imu.linear_acceleration", imu.linear_acceleration_m_s2),
@@ -207,7 +210,7 @@ class ObservationBuilder:
             for what, value in inputs_checked:
                 if value is not None and not np.all(np.isfinite(value)):
                     raise ObservationError(f"{what} is not finite: {np.asarray(value).tolist()}")
-        quat, fallback = self.base_orientation(imu)
+        quat, fallback = self.base_orientation(imu) if orientation is None else orientation
         if fallback:
             self.counters.orientation_fallback_used += 1
         velocities = self.joint_velocities(joints, period_s)

@@ -120,3 +120,48 @@ def test_the_float_yaw_equals_the_training_definition_and_moving_commands_read_n
     turn = TeleopCommand(heading_error_rad=0.2)
     assert hold.resolve(turn, no_yaw_needed) is turn
     assert hold.resolve(REST, lambda: 0.5).heading_error_rad == 0.0 and hold.held_yaw_rad == 0.5
+
+
+
+def test_at_rest_the_tick_computes_the_base_orientation_once_and_builds_what_it_would_alone(
+        torchscript_actor):
+    from ascento_policy.settings import ImuSettings
+
+    # A rotated mount, so that a reused orientation that differed from the builder's own would
+    # change the observation (with the identity mount it is the IMU's quaternion either way).
+    mount = [float(np.cos(0.15)), 0.0, float(np.sin(0.15)), 0.0]
+    settings = PolicySettings(safety=SafetySettings(stand_up_time_s=0.04),
+                              imu=ImuSettings(mounting_rotation_wxyz=mount))
+    reusing, alone = (PolicyController(load_actor(torchscript_actor, load_robot()), load_robot(),
+                                       settings) for _ in range(2))
+    calls = {id(reusing): 0, id(alone): 0}
+
+    def count_orientations(controller):
+        original = controller.builder.base_orientation
+
+        def counted(imu):
+            calls[id(controller)] += 1
+            return original(imu)
+        controller.builder.base_orientation = counted
+
+    for controller in (reusing, alone):
+        count_orientations(controller)
+    original_build = alone.builder.build
+    alone.builder.build = lambda *args, orientation=None: original_build(*args[:5])
+
+    t = 0.0
+    for controller in (reusing, alone):
+        controller.tick(t, *_samples(t, 0.3), REST, t)
+        controller.safety.request_start(t)
+    while reusing.safety.state != State.RUNNING:
+        t = round(t + 0.02, 10)
+        for controller in (reusing, alone):
+            controller.tick(t, *_samples(t, 0.3), REST, t)
+    for yaw in (0.3, 0.35, 0.5, 0.2):
+        t = round(t + 0.02, 10)
+        calls.update({k: 0 for k in calls})
+        observations = [c.tick(t, *_samples(t, yaw), REST, t).observation
+                        for c in (reusing, alone)]
+        assert calls == {id(reusing): 1, id(alone): 2}
+        np.testing.assert_array_equal(observations[0], observations[1])
+    assert reusing.heading_hold.held_yaw_rad is not None and observations[0][HEADING][0] != 0.0
