@@ -234,6 +234,16 @@ class AblationConfig:
 
 
 @dataclass
+class CriticInputsConfig:
+    time_left: bool = field(
+        False, "beyond the paper: append the time left in the episode, in units of "
+        "task.episode_length_s (1 at the start, 0 at the end; above 1 during a hold-then-go's "
+        "hold), to the privileged critic input. The task is finite-horizon with no bootstrap on "
+        "time-outs and reward #1 pays only in the last T_r, so the value of a state depends on "
+        "the time left; without it the critic must average over it")
+
+
+@dataclass
 class PPOConfig:
     num_envs: int = field(512, "parallel environments", positive)
     num_steps_per_env: int = field(24, "rollout length per iteration", positive)
@@ -284,6 +294,8 @@ class TrainConfig:
     randomization: RandomizationConfig = field(RandomizationConfig(), "domain randomization")
     actions: ActionConfig = field(ActionConfig(), "action decoding")
     ablation: AblationConfig = field(AblationConfig(), "ablation switches")
+    critic_inputs: CriticInputsConfig = field(CriticInputsConfig(), "privileged critic inputs "
+                                              "beyond the paper's")
     ppo: PPOConfig = field(PPOConfig(), "PPO (rsl_rl)")
     run: RunConfig = field(RunConfig(), "run")
 
@@ -353,5 +365,8 @@ def check_against_robot(config: TrainConfig) -> None:
                           f"terrain.num_levels {config.terrain.num_levels}")
     if config.task.reward_window_s > config.task.episode_length_s:
         raise ConfigError("task.reward_window_s: longer than task.episode_length_s")
+    if config.critic_inputs.time_left and config.ablation.no_privileged:
+        raise ConfigError("critic_inputs.time_left: a privileged critic input, but "
+                          "ablation.no_privileged gives the critic the actor's observation only")
     if config.ppo.num_envs * config.ppo.num_steps_per_env < config.ppo.num_mini_batches:
         raise ConfigError("ppo.num_mini_batches: more mini-batches than samples")

@@ -50,6 +50,17 @@ PRIVILEGED_TERMS = (
     ("wheel_contact_forces", 6, 0.01),
     ("friction", 1, 1.0),
 )
+# Beyond the paper, appended after PRIVILEGED_TERMS when critic_inputs.time_left is on: time left
+# in the episode in units of T (the normalizer starts it at the mean and variance of U(0, 1)).
+TIME_LEFT_TERM = ("time_left", 1, 1.0)
+
+
+def privileged_terms(config) -> tuple:
+    """The privileged critic terms of ``config`` (name, size, scale), in input order; empty in
+    the ablation 'no privileged info'."""
+    if config.ablation.no_privileged:
+        return ()
+    return PRIVILEGED_TERMS + ((TIME_LEFT_TERM,) if config.critic_inputs.time_left else ())
 
 
 @dataclass
@@ -666,10 +677,12 @@ class AscentoStairEnv:
         forces = self.wheel_force_history.mean(axis=1)
         parts = [lin_vel_base[:, :1], (qpos[:, 2] - ground)[:, None], rel_goal_heading, scan,
                  forces, self.friction[:, None]]
-        return np.concatenate([p * scale for p, (_, _, scale) in zip(parts, PRIVILEGED_TERMS)],
-                              axis=1)
+        if self.cfg.critic_inputs.time_left:
+            parts.append(((self.episode_steps - self.step_count) / self.max_episode_length)[:, None])
+        terms = privileged_terms(self.cfg)
+        assert len(parts) == len(terms)
+        return np.concatenate([p * scale for p, (_, _, scale) in zip(parts, terms)], axis=1)
 
     @property
     def critic_size(self) -> int:
-        extra = 0 if self.cfg.ablation.no_privileged else sum(t[1] for t in PRIVILEGED_TERMS)
-        return observation_size(ACTOR_TERMS) + extra
+        return observation_size(ACTOR_TERMS) + sum(t[1] for t in privileged_terms(self.cfg))

@@ -182,10 +182,62 @@ def load_checkpoint(path: Path) -> dict:
     return torch.load(path, map_location="cpu", weights_only=False)
 
 
+def adds_time_left_to_critic(checkpoint: dict, env) -> bool:
+    """Whether this resume turns ``critic_inputs.time_left`` on for a checkpoint trained
+    without it (its critic then gets one input more, widened by ``widen_critic_for_time_left``)."""
+    saved = (checkpoint.get("config") or {}).get("critic_inputs", {}).get("time_left", False)
+    return (env.cfg.critic_inputs.time_left and not saved
+            and checkpoint.get("critic_size") == env.critic_size - 1)
+
+
+# Statistics of the time left (in units of T) over uniformly spread episode progress: U(0, 1).
+TIME_LEFT_MEAN = 0.5
+TIME_LEFT_VAR = 1.0 / 12.0
+
+
+def widen_critic_for_time_left(checkpoint: dict) -> None:
+    """Adds the input ``time_left`` (appended last) to a checkpoint's critic, in place, so that
+    its value is unchanged at the start: a zero column in the first layer (and in Adam's moments
+    of that weight), the normalizer at U(0, 1)'s mean and variance (its count is the whole run's
+    samples, so it would barely move from 0 / 1 on its own)."""
+    size = int(checkpoint["critic_size"])
+    state = checkpoint["critic_state_dict"]
+    layers = sorted(int(k.split(".")[1]) for k in state
+                    if k.startswith("mlp.") and k.endswith(".weight"))
+    if not layers:
+        raise ValueError("critic_state_dict has no mlp.<i>.weight: not an rsl_rl MLPModel critic")
+    key = f"mlp.{layers[0]}.weight"
+    weight = state[key]
+    if weight.shape[1] != size:
+        raise ValueError(f"critic {key} has {weight.shape[1]} inputs, the checkpoint says {size}")
+
+    def with_column(tensor, value):
+        column = torch.full((tensor.shape[0], 1), float(value), dtype=tensor.dtype)
+        return torch.cat([tensor, column], dim=1)
+
+    state[key] = with_column(weight, 0.0)
+    stats = {"_mean": TIME_LEFT_MEAN, "_var": TIME_LEFT_VAR, "_std": TIME_LEFT_VAR ** 0.5}
+    for name, value in stats.items():
+        found = [k for k in state if k.endswith(f"obs_normalizer.{name}")]
+        if len(found) != 1 or state[found[0]].shape != (1, size):
+            raise ValueError(f"critic normalizer '{name}' of shape (1, {size}) not found: {found}")
+        state[found[0]] = with_column(state[found[0]], value)
+    moments = [s for s in checkpoint["optimizer_state_dict"]["state"].values()
+               if tuple(s["exp_avg"].shape) == tuple(weight.shape)]
+    if len(moments) != 1:
+        raise ValueError(f"expected one optimizer state of shape {tuple(weight.shape)} (the "
+                         f"critic's first layer), found {len(moments)}")
+    for name in ("exp_avg", "exp_avg_sq"):
+        moments[0][name] = with_column(moments[0][name], 0.0)
+    checkpoint["critic_size"] = size + 1
+
+
 def check_resume_compatible(checkpoint: dict, env, path: Path, fresh_critic: bool = False) -> None:
     if checkpoint.get("observation_terms") != observation_layout():
         raise ConfigError(f"{path}: the checkpoint's observation layout differs from this "
                           "code's contract; it cannot be resumed")
+    if adds_time_left_to_critic(checkpoint, env):
+        return
     if checkpoint.get("critic_size") != env.critic_size and not fresh_critic:
         raise ConfigError(f"{path}: critic input size {checkpoint.get('critic_size')} differs "
                           f"from this config's {env.critic_size} (ablation switches changed? "
@@ -218,6 +270,12 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
                   f"({env.critic_size} inputs; the checkpoint's had "
                   f"{checkpoint.get('critic_size')}) and a new optimizer", flush=True)
         else:
+            if adds_time_left_to_critic(checkpoint, env):
+                widen_critic_for_time_left(checkpoint)
+                print(f"[train] critic_inputs.time_left: the checkpoint's critic had "
+                      f"{env.critic_size - 1} inputs; its first layer gets a zero column for "
+                      f"the time left (the value is unchanged at the start), the normalizer "
+                      f"mean {TIME_LEFT_MEAN} / var {TIME_LEFT_VAR:.4f}", flush=True)
             alg.load(checkpoint, None, strict=True)
         env.curriculum.load_state_dict(checkpoint["curriculum"])
         if env.curriculum.resized_on_load:

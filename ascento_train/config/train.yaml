@@ -64,6 +64,8 @@ actions:
 ablation:
   no_bool: false
   no_privileged: false
+critic_inputs:
+  time_left: false
 ppo:
   num_envs: 512
   num_steps_per_env: 24
