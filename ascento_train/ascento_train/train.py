@@ -238,6 +238,14 @@ def check_resume_compatible(checkpoint: dict, env, path: Path, fresh_critic: boo
                           "code's contract; it cannot be resumed")
     if adds_time_left_to_critic(checkpoint, env):
         return
+    saved_time_left = (checkpoint.get("config") or {}).get("critic_inputs", {}).get("time_left",
+                                                                                   False)
+    if saved_time_left and not env.cfg.critic_inputs.time_left and not fresh_critic:
+        # Dropping the input would need a narrower critic; the checkpoint's value relies on it.
+        raise ConfigError(f"{path}: the checkpoint's critic was trained with "
+                          f"critic_inputs.time_left: true, this config has it false (add "
+                          f"--overlay ascento_train/config/critic_time_left.yaml, or "
+                          f"--fresh-critic to keep the actor and start a new critic)")
     if checkpoint.get("critic_size") != env.critic_size and not fresh_critic:
         raise ConfigError(f"{path}: critic input size {checkpoint.get('critic_size')} differs "
                           f"from this config's {env.critic_size} (ablation switches changed? "

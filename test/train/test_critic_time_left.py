@@ -80,8 +80,9 @@ def test_widened_checkpoint_has_the_same_value_and_trains_on(tmp_path, capsys):
     resumed = train(small_config(run={"max_iterations": 4}, **TIME_LEFT), tmp_path / "run",
                     resume=path, quiet=True)
     assert resumed["iteration"] == 4
-    # Without the overlay, a checkpoint with the input is refused (its critic is larger).
-    with pytest.raises(ConfigError, match="critic input size 227 differs"):
+    # Without the overlay, a checkpoint with the input is refused, naming the key.
+    with pytest.raises(ConfigError, match="critic_inputs.time_left: true, this config has it "
+                                          "false"):
         train(small_config(run={"max_iterations": 5}), tmp_path / "run", resume=path, quiet=True)
 
 
