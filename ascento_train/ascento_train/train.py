@@ -182,11 +182,15 @@ def load_checkpoint(path: Path) -> dict:
     return torch.load(path, map_location="cpu", weights_only=False)
 
 
+def trained_with_time_left(checkpoint: dict) -> bool:
+    """Whether the checkpoint's critic was trained with ``critic_inputs.time_left``."""
+    return bool((checkpoint.get("config") or {}).get("critic_inputs", {}).get("time_left", False))
+
+
 def adds_time_left_to_critic(checkpoint: dict, env) -> bool:
     """Whether this resume turns ``critic_inputs.time_left`` on for a checkpoint trained
     without it (its critic then gets one input more, widened by ``widen_critic_for_time_left``)."""
-    saved = (checkpoint.get("config") or {}).get("critic_inputs", {}).get("time_left", False)
-    return (env.cfg.critic_inputs.time_left and not saved
+    return (env.cfg.critic_inputs.time_left and not trained_with_time_left(checkpoint)
             and checkpoint.get("critic_size") == env.critic_size - 1)
 
 
@@ -238,9 +242,8 @@ def check_resume_compatible(checkpoint: dict, env, path: Path, fresh_critic: boo
                           "code's contract; it cannot be resumed")
     if adds_time_left_to_critic(checkpoint, env):
         return
-    saved_time_left = (checkpoint.get("config") or {}).get("critic_inputs", {}).get("time_left",
-                                                                                   False)
-    if saved_time_left and not env.cfg.critic_inputs.time_left and not fresh_critic:
+    if (trained_with_time_left(checkpoint) and not env.cfg.critic_inputs.time_left
+            and not fresh_critic):
         # Dropping the input would need a narrower critic; the checkpoint's value relies on it.
         raise ConfigError(f"{path}: the checkpoint's critic was trained with "
                           f"critic_inputs.time_left: true, this config has it false (add "
