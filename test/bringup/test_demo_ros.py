@@ -62,7 +62,7 @@ def test_demo_runs_its_whole_sequence_and_prints_the_table(untrained_actor):
     assert stopped["policy"][1] == "SIGINT" and stopped["policy"][0] in POLICY_SIGINT_CODES, out
     # No KeyboardInterrupt raised inside a callback reaches the executor (logged FATAL there).
     assert "Exception in '" not in out, out
-    assert "lockstep_timeouts\": 0" in out
+    assert "lockstep_timeouts\": 0" in out, out
 
 
 def test_demo_without_a_shipped_actor_falls_back_to_the_scripted_demo(tmp_path):
