@@ -5,7 +5,10 @@
 # measurably slow the slide. Each update here is 512 envs x 48 steps = 24 576 samples (the paper:
 # 4096 x 24 = 98 304). In the v2-v9 line every doubling of the batch raised the step cells where
 # longer runs at the smaller batch had not (512 -> 1024: v6, 1024 -> 2048: v7, 2048 -> 4096: v9).
-# Four times the samples per update, keeping the 48-step rollouts: 2048 envs x 48 steps = 98 304.
+# On the hold line, runs/a32 (v13 at 4096 x 24, KL target 0.005) read level with v13 after 200
+# iterations; this run keeps v17's KL target of 0.01, so the adaptive learning rate can rise with
+# the cleaner gradient. Four times the samples per update, keeping the 48-step rollouts:
+# 2048 envs x 48 steps = 98 304.
 # An iteration takes about four times as long, so snapshots come every 25.
 ppo:
   num_envs: 2048
