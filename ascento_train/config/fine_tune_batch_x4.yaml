@@ -9,7 +9,7 @@
 # iterations; this run keeps v17's KL target of 0.01, so the adaptive learning rate can rise with
 # the cleaner gradient. Four times the samples per update, keeping the 48-step rollouts:
 # 2048 envs x 48 steps = 98 304.
-# An iteration takes about four times as long, so snapshots come every 25.
+# An iteration takes longer (runs/a42: median 17.2 s against a40's 5.1 s), so snapshots come every 25.
 ppo:
   num_envs: 2048
 run:
