@@ -123,6 +123,10 @@ class TaskConfig:
                                         "hold_then_go_fraction's episodes, s",
                                         _positive_range_pair)
     max_tilt_rad: float = field(1.05, "terminate when the base tilts more than this", positive)
+    terminate_on_thigh_contact: bool = field(
+        True, "a thigh touching anything ends the episode as a fall (false = legged_gym's "
+        "standard rule, terminate on base contact only, with thigh contacts left to the "
+        "rewards.thigh_contact penalty)")
     min_base_height_m: float = field(0.15, "terminate when the base origin is lower than this "
                                      "above the ground it stands over (see "
                                      "low_base_support_reach_m)", positive)
@@ -189,6 +193,9 @@ class RewardConfig:
     approach_speed_per_s: float = field(2.0, "approach_speed's braking profile: the speed "
                                         "allowed per metre still to go, 1/s", positive)
     termination: float = field(-10.0, "one-off on a fall (not on a time-out)")
+    thigh_contact: float = field(0.0, "shaping: legged_gym's collision penalty, coefficient "
+                                 "per second per thigh in contact (0 = off; meant for "
+                                 "task.terminate_on_thigh_contact false)", non_positive)
     wheel_air_time: float = field(0.0, "shaping: legged_gym's feet air time for the wheels, "
                                   "coefficient per second of air time beyond the threshold, "
                                   "paid at touchdown (0 = off)", non_negative)

@@ -558,6 +558,9 @@ class AscentoStairEnv:
             terms["wheel_air_time"] = R.wheel_air_time(landed_after_s, touchdown,
                                                        rc.wheel_air_time_threshold_s, active,
                                                        rc.wheel_air_time, dt)
+        if rc.thigh_contact != 0.0:
+            terms["thigh_contact"] = R.contact_count(s["body_contacts"][:, 1:3] > 0,
+                                                     rc.thigh_contact, dt)
         # The first step after a reset has no valid previous joint velocity: no acceleration term.
         terms["joint_acceleration"] = np.where(self.step_count <= 1, 0.0, terms["joint_acceleration"])
         if not self.episode_sums:
@@ -574,8 +577,10 @@ class AscentoStairEnv:
         gravity_z = projected_gravity(s["quat"])[:, 2]
         contacts = s["body_contacts"] > 0  # base, left thigh, right thigh
         limit = self.tiles.half_extent_m - 0.3
+        thigh = (contacts[:, 1] | contacts[:, 2]) if task.terminate_on_thigh_contact \
+            else np.zeros(len(contacts), dtype=bool)
         conditions = np.stack([
-            contacts[:, 0], contacts[:, 1] | contacts[:, 2],
+            contacts[:, 0], thigh,
             gravity_z > -np.cos(task.max_tilt_rad),
             s["height_above_support"] < task.min_base_height_m,
             (np.abs(s["base_xy"]) > limit).any(axis=1)])

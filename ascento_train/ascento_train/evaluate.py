@@ -147,6 +147,9 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
     # driven from its spawn when the go came, the state the climb starts from.
     heading_error_at_go = np.full(trials, np.nan)
     drift_at_go = np.full(trials, np.nan)
+    # A thigh touched anything before the trial ended: a fall under the protocol's rule, a
+    # contact the trial survives under legged_gym's (task.terminate_on_thigh_contact false).
+    thigh_touched = np.zeros(trials, dtype=bool)
     t0 = time.monotonic()
     with torch.inference_mode():
         for _ in range(int(env.episode_steps.max())):
@@ -180,6 +183,8 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             actions = torch.clamp(policy(obs), -clip, clip)
             obs_td, _, _, extras = env.step(actions)
             obs = obs_td["policy"]
+            thigh_touched |= running & (env.physics.sensordata_max[:, env.sensors.body_contacts]
+                                        [:, 1:3] > 0).any(axis=1)
             episodes = extras.get("episodes")
             if episodes is not None:
                 ids = episodes["env_ids"]
@@ -202,7 +207,9 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             "fall_causes": {name: float((cause == i).mean())
                             for i, name in enumerate(TERMINATION_CAUSES) if (cause == i).any()},
             "yaw_rate_abs_p50_rad_s": float(np.nanmedian(yaw_rate)),
-            "spinning_rate": float((yaw_rate > SPINNING_YAW_RATE_RAD_S).mean())}
+            "spinning_rate": float((yaw_rate > SPINNING_YAW_RATE_RAD_S).mean()),
+            "thigh_touched_rate": float(thigh_touched.mean()),
+            "thigh_contact_ends_trial": bool(config.task.terminate_on_thigh_contact)}
     if hold_first_s > 0.0:
         cell.update(hold_outcomes(success, heading_error_at_go, drift_at_go))
     # The levels were set above and an evaluation env never moves them.
@@ -222,6 +229,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
         "kind": trial_kinds, "level": env.curriculum.levels.astype(int).tolist(),
         "start_goal_distance_m": start_goal_distance, "start_goal_bearing_rad": start_goal_bearing,
         "final_distance_m": result, "success": success, "fell": fell, "cause": cause,
+        "thigh_touched": thigh_touched,
         "final_bearing_error_rad": bearing_error, "yaw_rate_abs_mean_rad_s": yaw_rate,
         "path_length_m": path_length, "last_second_path_m": recent_path.sum(axis=0),
         "final_heading_error_rad": heading_error,
@@ -372,7 +380,8 @@ def step_outcomes(success, fell, max_advance_m, max_rise_m, last_rise_m, height_
             "max_base_rise_m_p50": float(np.median(max_rise_m))}
 
 
-def evaluation_config(contract, low_base_support_reach_m: float | None = None):
+def evaluation_config(contract, low_base_support_reach_m: float | None = None,
+                      thigh_contact_ends_trial: bool | None = None):
     from ascento_core.config import load_config
     from ascento_train.config import TrainConfig, load_train_config
 
@@ -386,6 +395,9 @@ def evaluation_config(contract, low_base_support_reach_m: float | None = None):
     config.task.low_base_support_reach_m = (protocol.low_base_support_reach_m
                                             if low_base_support_reach_m is None
                                             else float(low_base_support_reach_m))
+    config.task.terminate_on_thigh_contact = (protocol.terminate_on_thigh_contact
+                                              if thigh_contact_ends_trial is None
+                                              else bool(thigh_contact_ends_trial))
     config.task.success_radius_m = protocol.success_radius_m
     # Deployment conditions: the actor decodes with the contract's scales; the ablation switch
     # "no bool" is replaced by the cell's stair mode.
@@ -404,12 +416,15 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
                  heights=STEP_HEIGHTS_M, include_other: bool = True, stair_modes=(True, False),
                  progress=None, low_base_support_reach_m: float | None = None,
                  hold_first_s: float = 0.0, hold_keeps_stair_mode: bool = False,
-                 per_trial: list | None = None, spawn_yaw_rad: float | None = None) -> dict:
+                 per_trial: list | None = None, spawn_yaw_rad: float | None = None,
+                 thigh_contact_ends_trial: bool | None = None) -> dict:
     """The protocol's cells for the exported actor in ``policy_dir``. ``per_trial``: a list
     that gets one ``(cell summary, {column: per-trial values})`` pair per cell; the summaries
     in the result never carry the per-trial values. ``spawn_yaw_rad``: every step trial
     spawns turned this far from facing the step, either sign (None = the paper's +-0.1 rad; the
-    other terrains' spawn headings are random either way)."""
+    other terrains' spawn headings are random either way). ``thigh_contact_ends_trial``:
+    None = the protocol's rule (config/train.yaml's task.terminate_on_thigh_contact), False =
+    legged_gym's standard rule (only the base's contact ends a trial)."""
     from ascento_train.export import load_exported
 
     if not hold_first_s >= 0.0:
@@ -420,7 +435,7 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
         raise ValueError(f"--spawn-yaw-rad must lie within [0, pi], got {spawn_yaw_rad}")
     torch.set_num_threads(1)
     policy, contract = load_exported(policy_dir)
-    config = evaluation_config(contract, low_base_support_reach_m)
+    config = evaluation_config(contract, low_base_support_reach_m, thigh_contact_ends_trial)
     if spawn_yaw_rad is not None:
         config.task.stairs_spawn_yaw_wide_fraction = 1.0
         config.task.stairs_spawn_yaw_wide_rad = [float(spawn_yaw_rad), float(spawn_yaw_rad)]
@@ -451,6 +466,7 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
     return {"policy": str(policy_dir), "fingerprint": contract.fingerprint, "trials": trials,
             "seed": seed, "success_radius_m": config.task.success_radius_m,
             "low_base_support_reach_m": config.task.low_base_support_reach_m,
+            "thigh_contact_ends_trial": bool(config.task.terminate_on_thigh_contact),
             "hold_first_s": float(hold_first_s),
             "hold_keeps_stair_mode": bool(hold_keeps_stair_mode),
             "spawn_yaw_rad": None if spawn_yaw_rad is None else float(spawn_yaw_rad),
@@ -566,6 +582,10 @@ def trained_ablations(contract) -> list[str]:
     return sorted(name for name, on in switches.items() if on is True)
 
 
+def _cell_name(cell: dict) -> str:
+    return "other terrains" if cell["height_m"] is None else f"{round(cell['height_m'] * 100)} cm"
+
+
 def markdown_table(result: dict, name: str = "") -> str:
     heights = sorted({c["height_m"] for c in result["cells"] if c["height_m"] is not None})
     header = ["Ascento" + (f" ({name})" if name else "")] + [
@@ -599,6 +619,15 @@ def markdown_table(result: dict, name: str = "") -> str:
                  "* = higher than the paper trained on (the paper's mark; how far this actor's "
                  "own stairs curriculum got is in its training record, docs/training.md). "
                  "Paper rows: the paper's Ascento results (Isaac Gym, 5k iterations x 4096 robots).")
+    touched = [c for c in result["cells"] if "thigh_touched_rate" in c]
+    if touched:
+        rule = ("a thigh touching the terrain ends a trial as a fall (the protocol's rule)"
+                if result.get("thigh_contact_ends_trial", True) else
+                "a thigh touching the terrain does not end a trial, only the base's contact, "
+                "tilt and low base do (legged_gym's standard rule, `--thigh-contact-continues`)")
+        lines.append(f"Falls: {rule}. Trials whose thigh touched (%): " + ", ".join(
+            f"{_cell_name(c)} {'on' if c['stair_mode'] else 'off'} "
+            f"{100 * c['thigh_touched_rate']:.1f}" for c in touched) + ".")
     if result.get("stair_mode_note"):
         lines.append(f"This actor was {result['stair_mode_note']}; compare its bool off row with "
                      "the paper's no bool (ablation) row.")
@@ -819,9 +848,13 @@ def run(args) -> int:
 
     if args.turn_in_place is not None:
         return run_turn(args)
-    if args.spawn_yaw_rad is not None and args.hold_first_s > 0.0:
-        print("ascento eval: --spawn-yaw-rad and --hold-first-s are two variants of the "
-              "protocol; run them one at a time", file=sys.stderr)
+    variants = [flag for flag, given in (
+        ("--spawn-yaw-rad", args.spawn_yaw_rad is not None),
+        ("--hold-first-s", args.hold_first_s > 0.0),
+        ("--thigh-contact-continues", args.thigh_contact_continues)) if given]
+    if len(variants) > 1:
+        print(f"ascento eval: {' and '.join(variants)} are variants of the protocol; run "
+              "them one at a time", file=sys.stderr)
         return 2
     heights = STEP_HEIGHTS_M if args.heights is None else tuple(args.heights)
     per_trial = [] if args.per_trial is not None else None
@@ -833,7 +866,9 @@ def run(args) -> int:
                               low_base_support_reach_m=args.low_base_support_reach_m,
                               hold_first_s=args.hold_first_s,
                               hold_keeps_stair_mode=args.hold_keeps_stair_mode,
-                              per_trial=per_trial, spawn_yaw_rad=args.spawn_yaw_rad)
+                              per_trial=per_trial, spawn_yaw_rad=args.spawn_yaw_rad,
+                              thigh_contact_ends_trial=(False if args.thigh_contact_continues
+                                                        else None))
     except (ContractError, FileNotFoundError, ValueError) as error:
         print(f"ascento eval: {error}", file=sys.stderr)
         return 2
@@ -846,7 +881,9 @@ def run(args) -> int:
     oblique = args.spawn_yaw_rad is not None
     # One variant of the protocol at a time, each with its own files and record key.
     stem, key = (("eval_hold_first", "hold_first") if hold_first else
-                 ("eval_spawn_yaw", "spawn_yaw") if oblique else ("eval", None))
+                 ("eval_spawn_yaw", "spawn_yaw") if oblique else
+                 ("eval_thigh_continues", "thigh_contact_continues")
+                 if args.thigh_contact_continues else ("eval", None))
     if not args.no_write:
         write_outputs(args.policy, result, Path(args.policy).name, stem=stem)
         if args.record:
@@ -877,6 +914,7 @@ def run_turn(args) -> int:
         ("--per-trial", args.per_trial is not None), ("--hold-first-s", args.hold_first_s > 0.0),
         ("--hold-keeps-stair-mode", args.hold_keeps_stair_mode),
         ("--spawn-yaw-rad", args.spawn_yaw_rad is not None),
+        ("--thigh-contact-continues", args.thigh_contact_continues),
         ("--heights", args.heights is not None), ("--no-other", args.no_other)) if given]
     if unused:
         print(f"ascento eval: --turn-in-place does not take {', '.join(unused)} (it runs on "
@@ -926,6 +964,12 @@ def add_protocol_arguments(parser, *, trials: int, heights_m) -> None:
                         help="every step trial spawns turned this far from facing the step, "
                         "either side (the paper: within 0.1 rad): a robot lined up by eye, or "
                         "one that turned while it held")
+    parser.add_argument("--thigh-contact-continues", action="store_true",
+                        help="a thigh touching the terrain does not end a trial, only the "
+                        "base's contact, tilt, low base do (legged_gym's standard rule, which "
+                        "the paper's setup is built on; default: config/train.yaml's "
+                        "task.terminate_on_thigh_contact, true). Trials whose thigh touched "
+                        "are counted either way (thigh_touched_rate)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 

@@ -120,6 +120,12 @@ def update_air_time(air_time_s, in_contact, dt):
             np.where(in_contact, 0.0, air_time_s + dt))
 
 
+def contact_count(in_contact, coeff, dt):
+    """Shaping (legged_gym's collision): coeff per second per body in contact; ``in_contact``
+    (N, bodies) bool."""
+    return coeff * dt * np.count_nonzero(in_contact, axis=-1)
+
+
 def base_height(height_m, command_m, coeff, dt):
     return coeff * dt * np.square(height_m - command_m)
 

@@ -79,7 +79,8 @@ def pick_best(rows: list[dict], min_other: float, max_spinning: float = 1.0) -> 
 def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other: bool,
                       low_base_support_reach_m: float | None = None,
                       hold_first_s: float = 0.0, hold_keeps_stair_mode: bool = False,
-                      spawn_yaw_rad: float | None = None) -> dict:
+                      spawn_yaw_rad: float | None = None,
+                      thigh_contact_ends_trial: bool | None = None) -> dict:
     from ascento_train.evaluate import run_protocol
     from ascento_train.export import export_checkpoint
 
@@ -90,7 +91,8 @@ def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other
                             low_base_support_reach_m=low_base_support_reach_m,
                             hold_first_s=hold_first_s,
                             hold_keeps_stair_mode=hold_keeps_stair_mode,
-                            spawn_yaw_rad=spawn_yaw_rad)
+                            spawn_yaw_rad=spawn_yaw_rad,
+                            thigh_contact_ends_trial=thigh_contact_ends_trial)
 
 
 AVERAGES_DIR = "averages"
@@ -154,7 +156,8 @@ def run(args) -> int:
     for iteration, path in snapshots:
         result = evaluate_snapshot(path, args.trials, args.seed, heights, not args.no_other,
                                    args.low_base_support_reach_m, args.hold_first_s,
-                                   args.hold_keeps_stair_mode, args.spawn_yaw_rad)
+                                   args.hold_keeps_stair_mode, args.spawn_yaw_rad,
+                                   False if args.thigh_contact_continues else None)
         rows.append(summarize(iteration, path, result))
         if result.get("stair_mode_note") and not args.json:
             print(f"[select] iteration {iteration}: {result['stair_mode_note']}",

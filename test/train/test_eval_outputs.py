@@ -322,3 +322,35 @@ def test_eval_command_writes_the_per_trial_csv_and_refuses_a_missing_folder(tmp_
     assert len(good.read_text().splitlines()) == 1 + 6
     out = json.loads(capsys.readouterr().out)
     assert all("per_trial" not in c for c in out["cells"])
+
+
+def test_thigh_contact_rule_is_the_protocols_unless_told_and_touches_are_counted(tmp_path, capsys):
+    import argparse
+
+    from ascento_train import evaluate
+
+    export_random_actor(tmp_path)
+    strict = run_protocol(tmp_path, trials=6, heights=(0.14,), include_other=False,
+                          stair_modes=(False,))
+    loose = run_protocol(tmp_path, trials=6, heights=(0.14,), include_other=False,
+                         stair_modes=(False,), thigh_contact_ends_trial=False)
+    assert strict["thigh_contact_ends_trial"] is True and loose["thigh_contact_ends_trial"] is False
+    for result in (strict, loose):
+        for c in result["cells"]:
+            assert 0.0 <= c["thigh_touched_rate"] <= 1.0
+    assert "thigh_contact" not in loose["cells"][0]["fall_causes"]
+    # A random actor falls at once; under the protocol's rule a touching thigh is a fall.
+    assert strict["cells"][0]["fall_causes"].get("thigh_contact", 0.0) <= \
+        strict["cells"][0]["thigh_touched_rate"]
+    assert "legged_gym's standard rule" in markdown_table(loose)
+    assert "the protocol's rule" in markdown_table(strict)
+    parser = argparse.ArgumentParser()
+    evaluate.add_parser(parser.add_subparsers())
+    args = parser.parse_args(["eval", "--policy", str(tmp_path), "--trials", "2",
+                              "--thigh-contact-continues", "--hold-first-s", "1"])
+    assert args.func(args) == 2
+    assert "--hold-first-s and --thigh-contact-continues" in capsys.readouterr().err
+    args = parser.parse_args(["eval", "--policy", str(tmp_path), "--trials", "2", "--heights",
+                              "0.14", "--no-other", "--thigh-contact-continues", "--record"])
+    assert args.func(args) == 0
+    assert (tmp_path / "eval_thigh_continues.md").exists() and not (tmp_path / "eval.md").exists()

@@ -370,3 +370,27 @@ def test_env_pays_hold_heading_through_the_hold_phase_and_not_after_the_go():
     # About 0.5 rad off for each of the steps (standing still turns nothing).
     np.testing.assert_allclose(env.episode_sums["hold_heading"], -0.5 * env.dt * (go_steps + 3),
                                rtol=0.2)
+
+
+def test_contact_count_by_hand():
+    in_contact = np.array([[False, False], [True, False], [True, True]])
+    assert R.contact_count(in_contact, -1.0, 0.02).tolist() == pytest.approx([0.0, -0.02, -0.04])
+
+
+def test_env_pays_thigh_contact_only_when_configured_on_the_thighs_it_reads():
+    from ascento_train.env import AscentoStairEnv
+    from conftest import small_config
+    import torch
+
+    off = AscentoStairEnv(small_config(ppo={"num_envs": 4}))
+    off.step(torch.zeros(off.num_envs, 6))
+    assert "thigh_contact" not in off.episode_sums
+    env = AscentoStairEnv(small_config(rewards={"thigh_contact": -1.0},
+                                       task={"terminate_on_thigh_contact": False},
+                                       ppo={"num_envs": 4}))
+    env.step(torch.zeros(env.num_envs, 6))
+    s = env._read_state()
+    s["body_contacts"] = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0],
+                                   [0.0, 1.0, 1.0]])  # none, base only, one thigh, both
+    _, terms = env._rewards(s, np.zeros((4, 6)))
+    assert terms["thigh_contact"].tolist() == pytest.approx([0.0, 0.0, -env.dt, -2 * env.dt])

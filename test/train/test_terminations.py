@@ -77,3 +77,29 @@ def test_a_base_over_a_step_edge_at_ride_height_is_low_only_without_the_support_
     s, low, info, i = env_over_the_edge(0.25)
     assert s["height_above_support"][i] == pytest.approx(info["top_height_m"] + 0.12, abs=0.02)
     assert not low
+
+
+def test_without_thigh_termination_a_thigh_contact_is_no_fall_and_the_base_still_is():
+    env = AscentoStairEnv(small_config(task={"terminate_on_thigh_contact": False}))
+    s = state(4)
+    s["body_contacts"][1, 1] = 1.0                       # left thigh only
+    s["body_contacts"][2] = (0.0, 1.0, 1.0)              # both thighs
+    s["body_contacts"][3] = (1.0, 1.0, 0.0)              # base and a thigh
+    fell = env._terminations(s)
+    assert fell.tolist() == [False, False, False, True]
+    assert env.termination_cause.tolist() == [-1, -1, -1, TERMINATION_CAUSES.index("base_contact")]
+    strict = AscentoStairEnv(small_config())
+    assert strict._terminations(s).tolist() == [False, True, True, True]
+
+
+def test_thigh_contact_overlay_loads_and_a_positive_penalty_fails_naming_the_key():
+    from ascento_core.config import ConfigError
+    from ascento_train.config import load_train_config
+
+    from ascento_core.paths import config_file
+
+    config = load_train_config(overlays=[config_file("ascento_train", "thigh_contact_penalized.yaml")])
+    assert config.task.terminate_on_thigh_contact is False
+    assert config.rewards.thigh_contact == -1.0
+    with pytest.raises(ConfigError, match="rewards.thigh_contact"):
+        small_config(rewards={"thigh_contact": 1.0})
