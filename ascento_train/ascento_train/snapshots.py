@@ -61,6 +61,11 @@ def summarize(iteration: int, path: Path, result: dict) -> dict:
             "spinning": max((c["spinning_rate"] for c in result["cells"] if "spinning_rate" in c),
                             default=None),
             "stair_mode": sorted({bool(c["stair_mode"]) for c in result["cells"]}),
+            # Share of the step trials that backed off > 30 cm for a run-up, mean over the
+            # heights: high in the troughs of a run's steps (docs/training.md, "runs/a45").
+            "backed_off": (float(np.mean([c["backed_off_rate"] for c in steps]))
+                           if steps and all("backed_off_rate" in c for c in steps) else None),
+            "thigh_contact_ends_trial": result.get("thigh_contact_ends_trial"),
             "wall_s": round(sum(c["wall_s"] for c in result["cells"]), 1)}
 
 
@@ -126,11 +131,13 @@ def format_row(row: dict) -> str:
     steps = " ".join(f"{k} {100 * v:5.1f}%" for k, v in row["steps"].items())
     other = "" if row["other_terrains"] is None else f" | other {100 * row['other_terrains']:5.1f}%"
     spin = "" if row.get("spinning") is None else f" | spinning {100 * row['spinning']:5.1f}%"
+    backed = "" if row.get("backed_off") is None else \
+        f" | backed off {100 * row['backed_off']:5.1f}%"
     sources = row.get("averaged_from")
     label = f"it {row['iteration']:6d}" if not sources else \
         f"it {row['iteration']:6d} (mean of {len(sources)}: {sources[0]}-{sources[-1]})"
     return (f"{label} | {steps} | mean {100 * row['step_mean']:5.1f}%{other}"
-            f"{spin} | {row['wall_s']} s")
+            f"{spin}{backed} | {row['wall_s']} s")
 
 
 def run(args) -> int:
@@ -172,6 +179,7 @@ def run(args) -> int:
     out = {"run_dir": str(args.run_dir), "trials": args.trials, "seed": args.seed,
            "hold_first_s": args.hold_first_s, "hold_keeps_stair_mode": args.hold_keeps_stair_mode,
            "spawn_yaw_rad": args.spawn_yaw_rad,
+           "thigh_contact_ends_trial": not args.thigh_contact_continues,
            "heights_m": list(heights), "min_other": args.min_other,
            "max_spinning": args.max_spinning, "average": args.average, "rows": rows, "best": best,
            "exported_to": str(args.export_best) if best is not None and args.export_best else None}
@@ -182,7 +190,9 @@ def run(args) -> int:
               f"{100 * args.max_spinning:.0f} % spinning trials per cell")
     else:
         print(f"best: iteration {best['iteration']} ({best['checkpoint']})"
-              + (f", exported to {args.export_best}" if args.export_best else ""))
+              + (f", exported to {args.export_best}" if args.export_best else "")
+              + (" (legged_gym's contact rule: --thigh-contact-continues)"
+                 if args.thigh_contact_continues else ""))
     return 0 if best is not None else 1
 
 
