@@ -706,7 +706,7 @@ def markdown_table(result: dict, name: str = "") -> str:
                   + " | ".join(f"{name} rad" for name in bin_names) + " |",
                   "|" + "---|" * (4 + len(bin_names))]
         for c in hold_cells:
-            where = "other terrains" if c["height_m"] is None else f"{round(c['height_m'] * 100)} cm"
+            where = _cell_name(c)
             lines.append(
                 f"| {where} | {'on' if c['stair_mode'] else 'off'} | "
                 f"{_number(c['heading_error_at_go_p50_rad'])} / {_number(c['heading_error_at_go_p90_rad'])} | "
@@ -722,7 +722,7 @@ def markdown_table(result: dict, name: str = "") -> str:
                   "| cell | stair mode | fell | " + " | ".join(n.replace("_", " ") for n in TERMINATION_CAUSES) + " |",
                   "|" + "---|" * (3 + len(TERMINATION_CAUSES))]
         for c in cause_cells:
-            where = "other terrains" if c["height_m"] is None else f"{round(c['height_m'] * 100)} cm"
+            where = _cell_name(c)
             lines.append(f"| {where} | {'on' if c['stair_mode'] else 'off'} | {100 * c['fall_rate']:.1f} | "
                          + " | ".join(f"{100 * c['fall_causes'].get(n, 0.0):.1f}" for n in TERMINATION_CAUSES) + " |")
     spin_cells = [c for c in result["cells"] if "spinning_rate" in c]
@@ -732,7 +732,7 @@ def markdown_table(result: dict, name: str = "") -> str:
                   "| cell | stair mode | mean yaw rate p50 (rad/s) | spinning (% of trials) |",
                   "|---|---|---|---|"]
         for c in spin_cells:
-            where = "other terrains" if c["height_m"] is None else f"{round(c['height_m'] * 100)} cm"
+            where = _cell_name(c)
             lines.append(f"| {where} | {'on' if c['stair_mode'] else 'off'} | "
                          f"{c['yaw_rate_abs_p50_rad_s']:.2f} | {100 * c['spinning_rate']:.1f} |")
     return "\n".join(lines) + "\n"

@@ -174,12 +174,14 @@ def run(args) -> int:
         if not args.json:
             print(format_row(rows[-1]), flush=True)
     best = pick_best(rows, args.min_other, args.max_spinning)
+    # The rule the evaluations ran under (the protocol's unless told), from the results.
+    thigh_contact_ends_trial = rows[0]["thigh_contact_ends_trial"]
     if best is not None and args.export_best:
         export_checkpoint(Path(best["checkpoint"]), args.export_best)
     out = {"run_dir": str(args.run_dir), "trials": args.trials, "seed": args.seed,
            "hold_first_s": args.hold_first_s, "hold_keeps_stair_mode": args.hold_keeps_stair_mode,
            "spawn_yaw_rad": args.spawn_yaw_rad,
-           "thigh_contact_ends_trial": not args.thigh_contact_continues,
+           "thigh_contact_ends_trial": thigh_contact_ends_trial,
            "heights_m": list(heights), "min_other": args.min_other,
            "max_spinning": args.max_spinning, "average": args.average, "rows": rows, "best": best,
            "exported_to": str(args.export_best) if best is not None and args.export_best else None}
@@ -191,8 +193,8 @@ def run(args) -> int:
     else:
         print(f"best: iteration {best['iteration']} ({best['checkpoint']})"
               + (f", exported to {args.export_best}" if args.export_best else "")
-              + (" (legged_gym's contact rule: --thigh-contact-continues)"
-                 if args.thigh_contact_continues else ""))
+              + ("" if thigh_contact_ends_trial
+                 else " (legged_gym's contact rule: --thigh-contact-continues)"))
     return 0 if best is not None else 1
 
 
