@@ -192,6 +192,12 @@ class RewardConfig:
                                   non_positive)
     approach_speed_per_s: float = field(2.0, "approach_speed's braking profile: the speed "
                                         "allowed per metre still to go, 1/s", positive)
+    retreat: float = field(0.0, "shaping: coefficient per metre driven away from the goal "
+                           "(speed component away from it, m/s, integrated) while farther than "
+                           "near_goal_m: a run-up's price once #2 is off (0 = off)",
+                           non_positive)
+    retreat_stairs_only: bool = field(True, "pay retreat on stairs tiles only, where the "
+                                      "run-ups are taken")
     termination: float = field(-10.0, "one-off on a fall (not on a time-out)")
     thigh_contact: float = field(0.0, "shaping: legged_gym's collision penalty, coefficient "
                                  "per second per thigh in contact (0 = off; meant for "

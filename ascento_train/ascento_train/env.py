@@ -542,6 +542,11 @@ class AscentoStairEnv:
         if rc.approach_speed != 0.0:
             terms["approach_speed"] = R.approach_speed(speed, distance, rc.approach_speed_per_s,
                                                        rc.approach_speed, dt)
+        if rc.retreat != 0.0:
+            active = (self.tiles.stairs[self.tile_ids] if rc.retreat_stairs_only
+                      else np.ones(self.num_envs, dtype=bool))
+            terms["retreat"] = R.retreat(v_xy, to_goal, distance, rc.near_goal_m, active,
+                                         rc.retreat, dt)
         if rc.position_precise > 0.0:
             terms["position_precise"] = R.position_precise(
                 distance, time_s, task.episode_length_s, task.reward_window_s,

@@ -98,6 +98,22 @@ def approach_speed(speed_m_s, distance_m, per_s, coeff, dt):
     return coeff * dt * np.square(excess)
 
 
+def retreat(base_velocity_xy, to_goal_xy, distance_m, near_goal_m, active, coeff, dt,
+            eps=1e-6):
+    """Shaping: coeff times the speed away from the goal, -max(0, -v . g/|g|) (m/s), while
+    farther than ``near_goal`` from it and ``active`` (coeff < 0): each metre driven away costs
+    ``-coeff``, a metre toward it is free. Reward #2 (pos_bias) priced that too, but it is
+    switched off for good once #1 reaches half its best, and from then on a run-up costs only
+    time. Why: the troughs of v18's fine-tunes (runs/a45's 17100 and 17200) back off more than
+    30 cm before the riser in 77-90 % of their step trials, at every height alike (a blind actor
+    decides at its spawn), and those trials climb 48 / 46 / 26 % at 14 / 18 / 22 cm against
+    84 / 80 / 58 % for v18, which backs off in 10-13 %."""
+    g_norm = np.linalg.norm(to_goal_xy, axis=-1)
+    toward = np.sum(base_velocity_xy * to_goal_xy, axis=-1) / np.maximum(g_norm, eps)
+    away = np.where(g_norm > eps, np.maximum(-toward, 0.0), 0.0)
+    return np.where(np.asarray(active) & (distance_m > near_goal_m), coeff * dt * away, 0.0)
+
+
 def squared_norm(x, coeff, dt):
     """Shaping: coeff * |x|^2 per second (coeff < 0 is a penalty)."""
     return coeff * dt * np.sum(np.square(x), axis=-1)

@@ -394,3 +394,65 @@ def test_env_pays_thigh_contact_only_when_configured_on_the_thighs_it_reads():
                                    [0.0, 1.0, 1.0]])  # none, base only, one thigh, both
     _, terms = env._rewards(s, np.zeros((4, 6)))
     assert terms["thigh_contact"].tolist() == pytest.approx([0.0, 0.0, -env.dt, -2 * env.dt])
+
+
+def test_retreat_by_hand():
+    # Goal along +x from the base. Away at 0.5 m/s; toward; sideways; away at 45 deg; away but
+    # within near_goal; away on a tile that is not active; at the goal (no direction).
+    v = np.array([[-0.5, 0.0], [0.8, 0.0], [0.0, 0.6], [-0.3, 0.3], [-0.5, 0.0], [-0.5, 0.0],
+                  [-0.5, 0.0]])
+    to_goal = np.array([[2.0, 0.0]] * 6 + [[0.0, 0.0]])
+    distance = np.array([2.0, 2.0, 2.0, 2.0, 0.4, 2.0, 0.0])
+    active = np.array([True, True, True, True, True, False, True])
+    got = R.retreat(v, to_goal, distance, 0.5, active, -2.0, DT)
+    np.testing.assert_allclose(got, [-2.0 * DT * 0.5, 0.0, 0.0, -2.0 * DT * 0.3, 0.0, 0.0, 0.0],
+                               atol=1e-15)
+
+
+def test_retreat_cost_overlay_prices_a_run_up_and_refuses_a_reward():
+    # A 0.5 m back-off at 0.5 m/s costs 1 per episode under the overlay (2 per metre); the key
+    # is off by default, and a positive coefficient (paying for driving away) fails naming it.
+    from ascento_core.paths import config_file
+    from ascento_train.config import ConfigError, load_train_config
+
+    assert load_train_config().rewards.retreat == 0.0
+    rewards = load_train_config(overlays=[config_file("ascento_train", "retreat_cost.yaml")]
+                                ).rewards
+    steps = int(1.0 / DT)
+    one = R.retreat(np.array([[-0.5, 0.0]]), np.array([[1.5, 0.0]]), np.array([1.5]),
+                    rewards.near_goal_m, np.array([True]), rewards.retreat, DT)[0]
+    assert steps * one == pytest.approx(-1.0)
+    with pytest.raises(ConfigError, match="rewards.retreat"):
+        load_train_config(overrides={"rewards": {"retreat": 1.0}})
+
+
+def test_env_pays_retreat_on_stairs_tiles_only_and_only_when_configured():
+    import torch
+
+    from ascento_train.env import AscentoStairEnv
+
+    from conftest import small_config
+
+    env = AscentoStairEnv(small_config(rewards={"retreat": -2.0},
+                                       randomization={"push_max_speed_m_s": 0.0}))
+    env.reset()
+    ids = np.arange(env.num_envs)
+    to_goal = env.goal_xy - env.physics.qpos[:, :2]
+    qvel = env.physics.qvel.copy()
+    qvel[:, :2] = -1.0 * to_goal / np.linalg.norm(to_goal, axis=1, keepdims=True)  # away, 1 m/s
+    env.physics.set_state(ids, env.physics.qpos.copy(), qvel)
+    env.episode_sums = {}
+    env.step(torch.zeros(env.num_envs, 6))
+    paid = env.episode_sums["retreat"]
+    v_xy = env.physics.qvel[:, :2]
+    to_goal = env.goal_xy - env.physics.qpos[:, :2]
+    on_stairs = env.tiles.stairs[env.tile_ids]
+    far = np.linalg.norm(to_goal, axis=1) > env.cfg.rewards.near_goal_m
+    assert (on_stairs & far).any() and (~on_stairs & far).any()
+    np.testing.assert_allclose(paid, R.retreat(v_xy, to_goal, np.linalg.norm(to_goal, axis=1),
+                                               env.cfg.rewards.near_goal_m, on_stairs, -2.0,
+                                               env.dt), rtol=1e-9, atol=1e-12)
+    assert np.all(paid[on_stairs & far] < 0.0) and np.all(paid[~on_stairs] == 0.0)
+    default = AscentoStairEnv(small_config())
+    default.step(torch.zeros(default.num_envs, 6))
+    assert "retreat" not in default.episode_sums
