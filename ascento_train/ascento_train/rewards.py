@@ -98,8 +98,7 @@ def approach_speed(speed_m_s, distance_m, per_s, coeff, dt):
     return coeff * dt * np.square(excess)
 
 
-def retreat(base_velocity_xy, to_goal_xy, distance_m, near_goal_m, active, coeff, dt,
-            eps=1e-6):
+def retreat(base_velocity_xy, to_goal_xy, distance_m, near_goal_m, active, coeff, dt):
     """Shaping: coeff times the speed away from the goal, -max(0, -v . g/|g|) (m/s), while
     farther than ``near_goal`` from it and ``active`` (coeff < 0): each metre driven away costs
     ``-coeff``, a metre toward it is free. Reward #2 (pos_bias) priced that too, but it is
@@ -107,11 +106,11 @@ def retreat(base_velocity_xy, to_goal_xy, distance_m, near_goal_m, active, coeff
     time. Why: the troughs of v18's fine-tunes (runs/a45's 17100 and 17200) back off more than
     30 cm before the riser in 77-90 % of their step trials, at every height alike (a blind actor
     decides at its spawn), and those trials climb 48 / 46 / 26 % at 14 / 18 / 22 cm against
-    84 / 80 / 58 % for v18, which backs off in 10-13 %."""
-    g_norm = np.linalg.norm(to_goal_xy, axis=-1)
-    toward = np.sum(base_velocity_xy * to_goal_xy, axis=-1) / np.maximum(g_norm, eps)
-    away = np.where(g_norm > eps, np.maximum(-toward, 0.0), 0.0)
-    return np.where(np.asarray(active) & (distance_m > near_goal_m), coeff * dt * away, 0.0)
+    84 / 80 / 58 % for v18, which backs off in 10-13 %. ``distance_m`` is |to_goal_xy| (the
+    caller has it); only d > near_goal_m > 0 is paid, so the division never sees 0."""
+    paid = np.asarray(active) & (distance_m > near_goal_m)
+    toward = np.sum(base_velocity_xy * to_goal_xy, axis=-1) / np.where(paid, distance_m, 1.0)
+    return np.where(paid, coeff * dt * np.maximum(-toward, 0.0), 0.0)
 
 
 def squared_norm(x, coeff, dt):
