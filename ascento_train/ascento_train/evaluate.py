@@ -417,8 +417,11 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
                  progress=None, low_base_support_reach_m: float | None = None,
                  hold_first_s: float = 0.0, hold_keeps_stair_mode: bool = False,
                  per_trial: list | None = None, spawn_yaw_rad: float | None = None,
-                 thigh_contact_ends_trial: bool | None = None) -> dict:
-    """The protocol's cells for the exported actor in ``policy_dir``. ``per_trial``: a list
+                 thigh_contact_ends_trial: bool | None = None,
+                 other_stair_modes=None) -> dict:
+    """The protocol's cells for the exported actor in ``policy_dir``. ``other_stair_modes``:
+    the stair modes of the other-terrains cells (None = ``stair_modes``'), e.g. a read of the
+    steps with stair mode on and of the other terrains in both modes. ``per_trial``: a list
     that gets one ``(cell summary, {column: per-trial values})`` pair per cell; the summaries
     in the result never carry the per-trial values. ``spawn_yaw_rad``: every step trial
     spawns turned this far from facing the step, either sign (None = the paper's +-0.1 rad; the
@@ -445,20 +448,30 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
         # (trained from scratch, its normalizer's variance of the term is ~0 and a 1 would
         # enter as ~1/eps). Its off cells are its own conditions.
         stair_modes = tuple(m for m in stair_modes if not m) or (False,)
+        if other_stair_modes is not None:
+            other_stair_modes = tuple(m for m in other_stair_modes if not m) or (False,)
         stair_mode_note = ("trained with stair_mode always 0 (ablation no_bool): evaluated "
                            "with stair mode off only")
+    other_stair_modes = stair_modes if other_stair_modes is None else tuple(other_stair_modes)
     cells = []
+
+    def other_cell(mode):
+        cells.append(evaluate_cell(policy, contract, config, "other", None, mode, trials, seed,
+                                   hold_first_s, hold_keeps_stair_mode))
+        if progress:
+            progress(cells[-1])
+
     for mode in stair_modes:
         for h in heights:
             cells.append(evaluate_cell(policy, contract, config, "step", float(h), mode, trials,
                                        seed, hold_first_s, hold_keeps_stair_mode))
             if progress:
                 progress(cells[-1])
-        if include_other:
-            cells.append(evaluate_cell(policy, contract, config, "other", None, mode, trials,
-                                       seed, hold_first_s, hold_keeps_stair_mode))
-            if progress:
-                progress(cells[-1])
+        if include_other and mode in other_stair_modes:
+            other_cell(mode)
+    for mode in other_stair_modes:
+        if include_other and mode not in stair_modes:
+            other_cell(mode)
     for cell in cells:
         table = cell.pop("per_trial")
         if per_trial is not None:

@@ -5,11 +5,12 @@ iteration 12446 67.4 % at 14 cm, iteration 12656 58.0 %, 500 trials each), so th
 checkpoint is not the actor to ship. With ``run.snapshot_every_iterations`` the run keeps
 ``snapshots/checkpoint_<iter>.pt``; this command exports each one (to a temporary folder, as
 ``ascento export`` does), runs the paper's protocol on the chosen cells (default: single steps of
-14 / 18 / 22 cm with stair mode on, "other terrains" with stair mode on, 500 trials each;
-stair mode off for a run of the ablation "no bool", which never saw it on) and
+14 / 18 / 22 cm with stair mode on, "other terrains" with stair mode on and off, 500 trials
+each; stair mode off only for a run of the ablation "no bool", which never saw it on) and
 prints one row per snapshot. The best is the highest mean success over the step cells among the
-snapshots whose other-terrains success is at least ``--min-other`` (target 1 of the training
-issue: 95 %) and whose cells have at most ``--max-spinning`` (10 %) spinning trials (mean |yaw
+snapshots whose other-terrains success, in each stair mode read, is at least ``--min-other``
+(target 1 of the training issue: 95 %; stair mode off is how a person drives on flat ground,
+and v19's fine-tune lost 3 points there that a stair-mode-on read never saw) and whose cells have at most ``--max-spinning`` (10 %) spinning trials (mean |yaw
 rate| above 2 rad/s: every actor up to v9 spins in place); a tie goes to the later iteration. ``--export-best DIR`` exports that one.
 """
 from __future__ import annotations
@@ -51,11 +52,16 @@ def find_snapshots(run_dir: Path, since: int = 0, every: int = 1) -> list[tuple[
 def summarize(iteration: int, path: Path, result: dict) -> dict:
     steps = [c for c in result["cells"] if c["terrain"] == "single_step"]
     other = [c for c in result["cells"] if c["terrain"] == "other_terrains"]
+    other_on = [c for c in other if c["stair_mode"]]
+    other_off = [c for c in other if not c["stair_mode"]]
     return {"iteration": iteration, "checkpoint": str(path),
             "steps": {f"{round(c['height_m'] * 100)}cm": c["success_rate"] for c in steps},
             "step_falls": {f"{round(c['height_m'] * 100)}cm": c["fall_rate"] for c in steps},
             "step_mean": float(np.mean([c["success_rate"] for c in steps])) if steps else None,
-            "other_terrains": other[0]["success_rate"] if other else None,
+            # Stair mode on's cell, or the only one (an actor of the ablation "no bool").
+            "other_terrains": (other_on or other)[0]["success_rate"] if other else None,
+            "other_terrains_off": (other_off[0]["success_rate"] if other_on and other_off
+                                   else None),
             # The largest share of spinning trials over the cells (docs/training.md: actors up
             # to v9 spin in place); None for results recorded before the metric.
             "spinning": max((c["spinning_rate"] for c in result["cells"] if "spinning_rate" in c),
@@ -70,11 +76,12 @@ def summarize(iteration: int, path: Path, result: dict) -> dict:
 
 
 def pick_best(rows: list[dict], min_other: float, max_spinning: float = 1.0) -> dict | None:
-    """The row with the highest ``step_mean`` among those whose other-terrains success (when
-    measured) is at least ``min_other`` and whose share of spinning trials (when measured) is
+    """The row with the highest ``step_mean`` among those whose other-terrains success (each
+    stair mode measured) is at least ``min_other`` and whose share of spinning trials (when measured) is
     at most ``max_spinning``; a tie goes to the later iteration."""
     eligible = [r for r in rows if r["step_mean"] is not None
-                and (r["other_terrains"] is None or r["other_terrains"] >= min_other)
+                and all(r.get(key) is None or r[key] >= min_other
+                        for key in ("other_terrains", "other_terrains_off"))
                 and (r.get("spinning") is None or r["spinning"] <= max_spinning)]
     if not eligible:
         return None
@@ -85,7 +92,8 @@ def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other
                       low_base_support_reach_m: float | None = None,
                       hold_first_s: float = 0.0, hold_keeps_stair_mode: bool = False,
                       spawn_yaw_rad: float | None = None,
-                      thigh_contact_ends_trial: bool | None = None) -> dict:
+                      thigh_contact_ends_trial: bool | None = None,
+                      other_stair_mode_off: bool = True) -> dict:
     from ascento_train.evaluate import run_protocol
     from ascento_train.export import export_checkpoint
 
@@ -93,6 +101,7 @@ def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other
         export_checkpoint(path, Path(tmp))
         return run_protocol(Path(tmp), trials, seed, heights, include_other=include_other,
                             stair_modes=(True,),
+                            other_stair_modes=(True, False) if other_stair_mode_off else (True,),
                             low_base_support_reach_m=low_base_support_reach_m,
                             hold_first_s=hold_first_s,
                             hold_keeps_stair_mode=hold_keeps_stair_mode,
@@ -130,6 +139,8 @@ def averaged_snapshots(run_dir: Path, candidates: list[tuple[int, Path]], window
 def format_row(row: dict) -> str:
     steps = " ".join(f"{k} {100 * v:5.1f}%" for k, v in row["steps"].items())
     other = "" if row["other_terrains"] is None else f" | other {100 * row['other_terrains']:5.1f}%"
+    if row.get("other_terrains_off") is not None:
+        other += f" (off {100 * row['other_terrains_off']:5.1f}%)"
     spin = "" if row.get("spinning") is None else f" | spinning {100 * row['spinning']:5.1f}%"
     backed = "" if row.get("backed_off") is None else \
         f" | backed off {100 * row['backed_off']:5.1f}%"
@@ -151,6 +162,10 @@ def run(args) -> int:
         print(f"ascento select: no snapshots in {args.run_dir}/snapshots (set "
               f"run.snapshot_every_iterations) and no checkpoint.pt", file=sys.stderr)
         return 2
+    if args.no_other and args.other_stair_mode_on_only:
+        print("ascento select: --other-stair-mode-on-only needs the other-terrains cells; "
+              "drop it or --no-other", file=sys.stderr)
+        return 2
     heights = tuple(args.heights) if args.heights else DEFAULT_HEIGHTS_M
     sources = {}
     if args.average > 1:
@@ -164,7 +179,8 @@ def run(args) -> int:
         result = evaluate_snapshot(path, args.trials, args.seed, heights, not args.no_other,
                                    args.low_base_support_reach_m, args.hold_first_s,
                                    args.hold_keeps_stair_mode, args.spawn_yaw_rad,
-                                   False if args.thigh_contact_continues else None)
+                                   False if args.thigh_contact_continues else None,
+                                   other_stair_mode_off=not args.other_stair_mode_on_only)
         rows.append(summarize(iteration, path, result))
         if result.get("stair_mode_note") and not args.json:
             print(f"[select] iteration {iteration}: {result['stair_mode_note']}",
@@ -183,6 +199,7 @@ def run(args) -> int:
            "spawn_yaw_rad": args.spawn_yaw_rad,
            "thigh_contact_ends_trial": thigh_contact_ends_trial,
            "heights_m": list(heights), "min_other": args.min_other,
+           "other_stair_mode_off": not (args.no_other or args.other_stair_mode_on_only),
            "max_spinning": args.max_spinning, "average": args.average, "rows": rows, "best": best,
            "exported_to": str(args.export_best) if best is not None and args.export_best else None}
     if args.json:
@@ -207,7 +224,11 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--run-dir", type=Path, required=True, help="training run folder")
     add_protocol_arguments(parser, trials=500, heights_m=DEFAULT_HEIGHTS_M)
     parser.add_argument("--min-other", type=float, default=0.95,
-                        help="least other-terrains success of an eligible snapshot")
+                        help="least other-terrains success of an eligible snapshot, in each "
+                        "stair mode read")
+    parser.add_argument("--other-stair-mode-on-only", action="store_true",
+                        help="read the other terrains with stair mode on only (default: on "
+                        "and off, one more cell per snapshot)")
     parser.add_argument("--max-spinning", type=float, default=0.1,
                         help="most share of spinning trials (mean |yaw rate| > 2 rad/s) in any "
                         "cell of an eligible snapshot")

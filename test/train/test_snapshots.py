@@ -30,6 +30,15 @@ def test_pick_best_passes_over_snapshots_that_spin():
     assert pick_best(rows, 0.95, max_spinning=0.01) is None
 
 
+def test_pick_best_holds_the_other_terrains_with_stair_mode_off_to_the_same_bar():
+    rows = [dict(row(100, 0.80, 0.97), other_terrains_off=0.93),
+            dict(row(200, 0.70, 0.96), other_terrains_off=0.95),
+            dict(row(300, 0.75, 0.96), other_terrains_off=None)]  # read with stair mode on only
+    assert pick_best(rows, 0.95)["iteration"] == 300
+    assert pick_best(rows[:2], 0.95)["iteration"] == 200  # 100 is better on steps, 93 % off
+    assert pick_best(rows[:2], 0.90)["iteration"] == 100
+
+
 def test_pick_best_breaks_a_tie_towards_the_later_iteration_and_allows_unmeasured_other():
     assert pick_best([row(100, 0.5, None), row(200, 0.5, None)], 0.95)["iteration"] == 200
 
@@ -83,3 +92,26 @@ def test_select_reads_under_legged_gyms_contact_rule_when_told_and_says_so(run_w
     assert main(args + ["--thigh-contact-continues"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert "legged_gym's contact rule" in lines[-1] and "| backed off " in lines[0]
+
+
+def test_select_reads_the_other_terrains_in_both_stair_modes_unless_told(run_with_snapshots,
+                                                                         capsys):
+    from ascento_core.cli import main
+
+    args = ["select", "--run-dir", str(run_with_snapshots), "--trials", "2", "--heights",
+            "0.14", "--since", "3", "--min-other", "0"]
+    assert main(args + ["--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    (only,) = out["rows"]
+    assert out["other_stair_mode_off"] is True
+    assert only["stair_mode"] == [False, True]  # the off cell is the other terrains' only
+    assert 0.0 <= only["other_terrains"] <= 1.0 and 0.0 <= only["other_terrains_off"] <= 1.0
+    assert main(args) == 0
+    assert "(off " in capsys.readouterr().out.splitlines()[0]
+    assert main(args + ["--json", "--other-stair-mode-on-only"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["other_stair_mode_off"] is False
+    assert out["rows"][0]["other_terrains_off"] is None
+    assert out["rows"][0]["stair_mode"] == [True]
+    assert main(args + ["--no-other", "--other-stair-mode-on-only"]) == 2
+    assert "--other-stair-mode-on-only" in capsys.readouterr().err
