@@ -152,7 +152,11 @@ class AscentoStairEnv:
 
     def __init__(self, config: TrainConfig, num_envs: int | None = None, *, seed: int | None = None,
                  backend: PhysicsBackend | None = None, tiles: TileGrid | None = None,
-                 training: bool = True, compute_critic: bool = True):
+                 training: bool = True, compute_critic: bool = True,
+                 initial_levels: np.ndarray | None = None):
+        """``initial_levels``: each env's curriculum level from the start (an evaluation's spread
+        over its tiles), set before the physics copies one model per env, so the first reset
+        does not copy them all again."""
         self.cfg = config
         self.robot = load_robot()
         self.num_envs = int(num_envs or config.ppo.num_envs)
@@ -175,6 +179,13 @@ class AscentoStairEnv:
                                      config.terrain.start_level_max, config.task.success_radius_m,
                                      config.task.demote_radius_m, self.rng,
                                      config.terrain.column_env_weights or None)
+        if initial_levels is not None:
+            levels = np.asarray(initial_levels, dtype=np.int64)
+            if levels.shape != self.curriculum.levels.shape or \
+                    not ((levels >= 0) & (levels < self.tiles.num_levels)).all():
+                raise ValueError(f"initial_levels: {self.num_envs} levels in "
+                                 f"[0, {self.tiles.num_levels - 1}] expected, got {levels!r}")
+            self.curriculum.levels[:] = levels
         tile_ids = self.tiles.index(self.curriculum.columns, self.curriculum.levels)
         self.physics = backend or MujocoRolloutBackend(self.tiles.models, tile_ids,
                                                        config.sim.physics_threads)

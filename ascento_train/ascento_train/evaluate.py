@@ -99,10 +99,9 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
 
     terrains, stairs = cell_terrains(config, terrain, height_m, seed)
     tiles = EvalTiles(terrains, stairs, config.terrain.height_grid_resolution_m)
-    env = AscentoStairEnv(config, trials, seed=seed, tiles=tiles, training=False,
-                          compute_critic=False)
     # Spread trials evenly over the cell's tiles (levels of the one column).
-    env.curriculum.levels[:] = np.arange(trials) % len(terrains)
+    env = AscentoStairEnv(config, trials, seed=seed, tiles=tiles, training=False,
+                          compute_critic=False, initial_levels=np.arange(trials) % len(terrains))
     env.stair_mode_override = 1.0 if stair_mode else 0.0
     env.hold_first_s = hold_first_s if hold_first_s > 0.0 else None
     env.hold_keeps_stair_mode = hold_keeps_stair_mode

@@ -90,3 +90,23 @@ def test_loading_into_more_envs_draws_each_level_from_its_own_column():
     same = make(num_envs=6)
     same.load_state_dict(saved.state_dict())
     assert same.resized_on_load is None
+
+
+def test_an_env_built_at_given_levels_copies_each_envs_model_once():
+    import numpy as np
+
+    from ascento_train.env import AscentoStairEnv
+    from conftest import small_config
+
+    levels = np.array([1, 0, 1, 1, 0, 0, 1, 0])
+    env = AscentoStairEnv(small_config(), initial_levels=levels)
+    assert (env.curriculum.levels == levels).all()
+    expected = env.tiles.index(env.curriculum.columns, levels)
+    assert (env.physics.env_tiles == expected).all()
+    models = list(env.physics.models)
+    env.reset()  # the tiles are already the levels' tiles: no model is replaced
+    assert all(a is b for a, b in zip(models, env.physics.models))
+    with pytest.raises(ValueError, match="initial_levels"):
+        AscentoStairEnv(small_config(), initial_levels=np.array([0, 2, 0, 0, 0, 0, 0, 0]))
+    with pytest.raises(ValueError, match="initial_levels"):
+        AscentoStairEnv(small_config(), initial_levels=np.zeros(3, dtype=int))
