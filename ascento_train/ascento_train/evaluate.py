@@ -441,36 +441,28 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
     if spawn_yaw_rad is not None:
         config.task.stairs_spawn_yaw_wide_fraction = 1.0
         config.task.stairs_spawn_yaw_wide_rad = [float(spawn_yaw_rad), float(spawn_yaw_rad)]
+    stair_modes = tuple(stair_modes)
+    other_stair_modes = stair_modes if other_stair_modes is None else tuple(other_stair_modes)
     stair_mode_note = None
-    if trained_without_stair_mode(contract) and True in stair_modes:
+    if trained_without_stair_mode(contract) and True in stair_modes + other_stair_modes:
         # Its network saw stair_mode = 0 only, so a 1 measures nothing it was trained for
         # (trained from scratch, its normalizer's variance of the term is ~0 and a 1 would
         # enter as ~1/eps). Its off cells are its own conditions.
-        stair_modes = tuple(m for m in stair_modes if not m) or (False,)
-        if other_stair_modes is not None:
-            other_stair_modes = tuple(m for m in other_stair_modes if not m) or (False,)
+        stair_modes, other_stair_modes = (tuple(m for m in modes if not m) or (False,)
+                                          for modes in (stair_modes, other_stair_modes))
         stair_mode_note = ("trained with stair_mode always 0 (ablation no_bool): evaluated "
                            "with stair mode off only")
-    other_stair_modes = stair_modes if other_stair_modes is None else tuple(other_stair_modes)
     cells = []
-
-    def other_cell(mode):
-        cells.append(evaluate_cell(policy, contract, config, "other", None, mode, trials, seed,
-                                   hold_first_s, hold_keeps_stair_mode))
-        if progress:
-            progress(cells[-1])
-
-    for mode in stair_modes:
-        for h in heights:
-            cells.append(evaluate_cell(policy, contract, config, "step", float(h), mode, trials,
+    # Each mode's steps, then its other terrains: the protocol's order of cells.
+    for mode in dict.fromkeys(stair_modes + other_stair_modes):
+        kinds = [("step", float(h)) for h in heights] if mode in stair_modes else []
+        if include_other and mode in other_stair_modes:
+            kinds.append(("other", None))
+        for kind, height_m in kinds:
+            cells.append(evaluate_cell(policy, contract, config, kind, height_m, mode, trials,
                                        seed, hold_first_s, hold_keeps_stair_mode))
             if progress:
                 progress(cells[-1])
-        if include_other and mode in other_stair_modes:
-            other_cell(mode)
-    for mode in other_stair_modes:
-        if include_other and mode not in stair_modes:
-            other_cell(mode)
     for cell in cells:
         table = cell.pop("per_trial")
         if per_trial is not None:

@@ -10,8 +10,10 @@ each; stair mode off only for a run of the ablation "no bool", which never saw i
 prints one row per snapshot. The best is the highest mean success over the step cells among the
 snapshots whose other-terrains success, in each stair mode read, is at least ``--min-other``
 (target 1 of the training issue: 95 %; stair mode off is how a person drives on flat ground,
-and v19's fine-tune lost 3 points there that a stair-mode-on read never saw) and whose cells have at most ``--max-spinning`` (10 %) spinning trials (mean |yaw
-rate| above 2 rad/s: every actor up to v9 spins in place); a tie goes to the later iteration. ``--export-best DIR`` exports that one.
+and v19's fine-tune lost 3 points there that a stair-mode-on read never saw) and whose cells
+have at most ``--max-spinning`` (10 %) spinning trials (mean |yaw rate| above 2 rad/s: every
+actor up to v9 spins in place); a tie goes to the later iteration. ``--export-best DIR``
+exports that one.
 """
 from __future__ import annotations
 
@@ -77,8 +79,8 @@ def summarize(iteration: int, path: Path, result: dict) -> dict:
 
 def pick_best(rows: list[dict], min_other: float, max_spinning: float = 1.0) -> dict | None:
     """The row with the highest ``step_mean`` among those whose other-terrains success (each
-    stair mode measured) is at least ``min_other`` and whose share of spinning trials (when measured) is
-    at most ``max_spinning``; a tie goes to the later iteration."""
+    stair mode measured) is at least ``min_other`` and whose share of spinning trials (when
+    measured) is at most ``max_spinning``; a tie goes to the later iteration."""
     eligible = [r for r in rows if r["step_mean"] is not None
                 and all(r.get(key) is None or r[key] >= min_other
                         for key in ("other_terrains", "other_terrains_off"))

@@ -46,9 +46,9 @@ def _hold_rollout(checkpoint: dict, wheels: tuple[int, int], num_envs: int, step
     config.terrain.column_env_weights = []
     terrains, stairs = cell_terrains(config, "other", None, seed)
     tiles = EvalTiles(terrains, stairs, config.terrain.height_grid_resolution_m)
+    # The slope column's level 0: the flat tile.
     env = AscentoStairEnv(config, num_envs, seed=seed, tiles=tiles, training=False,
-                          compute_critic=False)
-    env.curriculum.levels[:] = 0  # the slope column's level 0: the flat tile
+                          compute_critic=False, initial_levels=np.zeros(num_envs, dtype=np.int64))
     env.reset()
     actor = actor_module_from_checkpoint(checkpoint)
     left, right = wheels
