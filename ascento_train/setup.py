@@ -27,6 +27,7 @@ setup(
             "export = ascento_train.export:add_parser",
             "select = ascento_train.snapshots:add_parser",
             "average = ascento_train.average:add_parser",
+            "distill = ascento_train.distill:add_parser",
             "compare = ascento_train.compare:add_parser",
         ],
         "ascento.benchmarks": [

@@ -153,6 +153,8 @@ def export_checkpoint(checkpoint_path: Path, out_dir: Path, evaluation: dict | N
     }
     if "averaged_from" in checkpoint:  # written by ``ascento average``
         contract.training["averaged_from"] = checkpoint["averaged_from"]
+    if "distilled_from" in checkpoint:  # written by ``ascento distill``
+        contract.training["distilled_from"] = checkpoint["distilled_from"]
     contract.evaluation = evaluation or {}
     return export_actor(actor, contract, out_dir)
 
