@@ -23,8 +23,9 @@ finished episodes per terrain column and per stair mode on the other terrains.
 Output: ``checkpoint.pt`` (and ``snapshots/``) in the training checkpoint format, so that
 ``ascento select`` and ``ascento export`` take it. ``iter`` counts on from the student's (one per
 distillation iteration), ``env_steps`` and ``wall_time_s`` add the distillation's, and
-``distilled_from`` records both teachers and the student (path, SHA-256, iteration), which
-``ascento export`` copies into the metadata.
+``distilled_from`` records both teachers and the student (path, SHA-256, iteration; a student
+that was itself distilled keeps its own record inside), which ``ascento export`` copies into the
+metadata.
 """
 from __future__ import annotations
 
@@ -263,6 +264,8 @@ def distill(env_config, dcfg: DistillConfig, student_path: Path, teacher_on_path
     provenance = {"student": _file_record(student_path, student_ckpt),
                   "teacher_on": teachers["on"].record(), "teacher_off": teachers["off"].record(),
                   "distill_config": dcfg.to_dict(), "iterations": 0, "env_steps": 0}
+    if "distilled_from" in student_ckpt:  # a student distilled before: keep the chain
+        provenance["student"]["distilled_from"] = student_ckpt["distilled_from"]
 
     columns = env_config.terrain.columns
     stairs_columns = {i for i, c in enumerate(columns) if c in env_config.terrain.stairs_kinds}

@@ -119,6 +119,11 @@ def test_a_distillation_run_resumes_exports_and_records_its_teachers(small_run, 
     export_checkpoint(out / "checkpoint.pt", tmp_path / "export")
     meta = json.loads((tmp_path / "export" / "metadata.json").read_text())
     assert meta["training"]["distilled_from"]["teacher_off"]["sha256"] == record["teacher_off"]["sha256"]
+    again = distill(env_config, dcfg, out / "checkpoint.pt", student_path, off_path,
+                    tmp_path / "again", 1, quiet=True)
+    chain = load_checkpoint(tmp_path / "again" / "checkpoint.pt")["distilled_from"]
+    assert again["iteration"] == body["iter"] + 1
+    assert chain["student"]["distilled_from"]["iterations"] == 3 and chain["iterations"] == 1
     resumed = train(small_config(run={"max_iterations": body["iter"] + 1, "seed": 5}),
                     tmp_path / "resumed", out / "checkpoint.pt", quiet=True)
     assert resumed["iteration"] == body["iter"] + 1
