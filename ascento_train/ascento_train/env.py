@@ -213,6 +213,9 @@ class AscentoStairEnv:
         self.counters = {"physics_resets": 0, "clipped_actions": 0, "ctrl_outside_range": 0,
                          "falls": 0, "time_outs": 0, "off_tile": 0, "pushes": 0}
         self.termination_cause = np.full(self.num_envs, -1)
+        # Contacts found on base, left thigh, right thigh during the last step, before any
+        # reset that step did (sensor counts).
+        self.last_body_contacts = np.zeros((self.num_envs, 3))
         # Evaluation forces the stair mode of a cell (bool on/off); None = the tile's own.
         self.stair_mode_override: float | None = None
         # Evaluation stops simulating envs whose trial is over (None = step all).
@@ -441,6 +444,9 @@ class AscentoStairEnv:
         self.physics.step(ctrl, self.decimation, self.active_envs)
         self.step_count += 1
         state = self._read_state()
+        # Kept past the resets below, which overwrite the physics' contact readings of the
+        # envs they restart (the contact that ended an episode would read as none).
+        self.last_body_contacts = state["body_contacts"].copy()
         bad = state["bad"]
         rew, terms = self._rewards(state, clipped)
         self.episode_yaw_rate_abs_sum += np.abs(state["gyro"][:, 2])

@@ -182,8 +182,9 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             actions = torch.clamp(policy(obs), -clip, clip)
             obs_td, _, _, extras = env.step(actions)
             obs = obs_td["policy"]
-            thigh_touched |= running & (env.physics.sensordata_max[:, env.sensors.body_contacts]
-                                        [:, 1:3] > 0).any(axis=1)
+            # The env's record, not the physics': a trial that a thigh contact ended has been
+            # reset in this step, and the physics reads the restarted robot's contacts.
+            thigh_touched |= running & (env.last_body_contacts[:, 1:3] > 0).any(axis=1)
             episodes = extras.get("episodes")
             if episodes is not None:
                 ids = episodes["env_ids"]

@@ -103,3 +103,18 @@ def test_thigh_contact_overlay_loads_and_a_positive_penalty_fails_naming_the_key
     assert config.rewards.thigh_contact == -1.0
     with pytest.raises(ConfigError, match="rewards.thigh_contact"):
         small_config(rewards={"thigh_contact": 1.0})
+
+
+def test_the_contact_that_ends_an_episode_is_kept_past_its_reset():
+    """The eval counts thigh touches from ``last_body_contacts``: the reset in the same step
+    rewrites the physics' contact reading, so the touch that ended the trial reads as none
+    there (the eval's thigh-touch rate read 0.0 under the protocol's rule until this)."""
+    env = AscentoStairEnv(small_config(), num_envs=4)
+    qpos, qvel = env.physics.qpos.copy(), np.zeros_like(env.physics.qvel)
+    qpos[0, 2] -= 0.3  # upright, pushed down until both thighs are in the ground, base clear
+    env.physics.set_state(np.array([0]), qpos[:1], qvel[:1])
+    _, _, done, extras = env.step(torch.zeros(4, 6))
+    assert done[0] and [TERMINATION_CAUSES[c] for c in extras["episodes"]["cause"]] == ["thigh_contact"]
+    assert env.last_body_contacts[0, 0] == 0 and (env.last_body_contacts[0, 1:3] > 0).all()
+    assert not (env.physics.sensordata_max[0, env.sensors.body_contacts] > 0).any()
+    assert not env.last_body_contacts[1:].any()
