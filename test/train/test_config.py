@@ -46,8 +46,9 @@ def test_observation_size_mismatch_refuses_resume(tmp_path):
 
 def _shipped_overlays():
     from ascento_core.paths import share_dir
+    # distill.yaml is ascento distill's own file, not a training overlay (test_distill.py).
     return sorted(p for p in (share_dir("ascento_train") / "config").glob("*.yaml")
-                  if p.name != "train.yaml")
+                  if p.name not in ("train.yaml", "distill.yaml"))
 
 
 @pytest.mark.parametrize("overlay", _shipped_overlays(), ids=lambda p: p.name)

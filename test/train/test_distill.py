@@ -27,6 +27,19 @@ def observations(n, stair_on, seed=0):
     return obs
 
 
+def test_the_shipped_distill_yaml_loads_and_states_every_default():
+    from dataclasses import fields
+
+    from ascento_train.distill import default_distill_config_path, load_distill_config
+
+    assert load_distill_config() == DistillConfig()
+    import yaml
+    written = yaml.safe_load(default_distill_config_path().read_text())
+    assert set(written) == {f.name for f in fields(DistillConfig)}
+    with pytest.raises(ConfigError, match="learning_rate"):
+        load_distill_config(overrides={"learning_rate": -1.0})
+
+
 def test_each_row_is_labelled_by_the_teacher_of_its_stair_mode():
     on = torch.tensor([True, False, False, True, False])
     labels = teacher_actions(observations(5, on), lambda x: torch.ones(x.shape[0], 6),
