@@ -27,3 +27,9 @@ def train_with_snapshots(tmp_path_factory, max_iterations: int, snapshot_every: 
     train(small_config(run={"max_iterations": max_iterations,
                             "snapshot_every_iterations": snapshot_every}), run_dir, quiet=True)
     return run_dir
+
+
+def snapshot(run_dir, iteration):
+    """A snapshot of ``train_with_snapshots``' run (``ascento_train.train.snapshot_path``'s name,
+    without creating the folder)."""
+    return run_dir / "snapshots" / f"checkpoint_{iteration:06d}.pt"

@@ -11,7 +11,7 @@ from ascento_train.average import (AverageError, average_checkpoints, average_st
 from ascento_train.export import export_checkpoint, load_exported
 from ascento_train.train import load_checkpoint
 
-from conftest import train_with_snapshots
+from conftest import snapshot, train_with_snapshots
 
 
 def normalizer_state(mean, var, count):
@@ -38,10 +38,6 @@ def test_floats_are_averaged_the_std_comes_from_the_mean_variance_and_counts_fro
 @pytest.fixture(scope="module")
 def run_with_snapshots(tmp_path_factory):
     return train_with_snapshots(tmp_path_factory, max_iterations=4, snapshot_every=1)
-
-
-def snapshot(run_dir, iteration):
-    return run_dir / "snapshots" / f"checkpoint_{iteration:06d}.pt"
 
 
 def test_average_of_snapshots_is_their_mean_with_the_newest_bookkeeping(run_with_snapshots):

@@ -15,7 +15,7 @@ from ascento_train.distill import (STAIR_MODE_INDEX, DistillConfig, SampleBuffer
 from ascento_train.export import _actor_from_checkpoint, export_checkpoint
 from ascento_train.train import load_checkpoint, train
 
-from conftest import small_config, train_with_snapshots
+from conftest import small_config, snapshot, train_with_snapshots
 
 OBS = observation_size()
 
@@ -66,10 +66,6 @@ def test_buffer_keeps_the_newest_samples():
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory):
     return train_with_snapshots(tmp_path_factory, max_iterations=3, snapshot_every=1)
-
-
-def snapshot(run_dir, iteration):
-    return run_dir / "snapshots" / f"checkpoint_{iteration:06d}.pt"
 
 
 def test_fit_moves_the_student_to_the_off_teacher_and_keeps_the_on_teacher(small_run):
