@@ -22,7 +22,6 @@ Snapshots that do not share one observation contract, critic size or network sha
 from __future__ import annotations
 
 import argparse
-import hashlib
 import sys
 from pathlib import Path
 
@@ -77,7 +76,7 @@ def average_state_dicts(state_dicts: list[dict]) -> dict:
 def average_checkpoints(paths: list[Path]) -> dict:
     """A checkpoint body (as ``torch.save`` writes it) averaging ``paths``' networks; the newest
     (highest iteration) checkpoint gives everything else."""
-    from ascento_train.train import load_checkpoint
+    from ascento_train.train import checkpoint_file_record, load_checkpoint
 
     if not paths:
         raise AverageError("no checkpoints to average")
@@ -93,10 +92,7 @@ def average_checkpoints(paths: list[Path]) -> dict:
     result = dict(reference)
     for network in NETWORKS:
         result[network] = average_state_dicts([body[network] for _, body in loaded])
-    result["averaged_from"] = [
-        {"iteration": int(body["iter"]), "path": str(path),
-         "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
-        for path, body in loaded]
+    result["averaged_from"] = [checkpoint_file_record(path, body) for path, body in loaded]
     return result
 
 

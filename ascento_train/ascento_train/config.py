@@ -324,12 +324,18 @@ def load_train_config(path: Path | None = None, overlays: list[Path] = (),
                       overrides: dict | None = None) -> TrainConfig:
     """train.yaml, then each overlay (deep-merged), then overrides; errors name the key."""
     path = Path(path) if path else default_config_path()
-    data = _read_yaml(path)
+    return train_config_from_data(_read_yaml(path), overlays, overrides, source=str(path))
+
+
+def train_config_from_data(data: dict, overlays: list[Path] = (), overrides: dict | None = None,
+                           source: str = "") -> TrainConfig:
+    """``data`` (a config mapping: train.yaml's, or a checkpoint's record), then each overlay,
+    then overrides, validated and cross-checked against the robot model."""
     for overlay in overlays:
         data = deep_merge(data, _read_yaml(Path(overlay)))
     if overrides:
         data = deep_merge(data, overrides)
-    config = load_config(TrainConfig, data, source=str(path))
+    config = load_config(TrainConfig, data, source=source)
     check_against_robot(config)
     return config
 

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import hashlib
 import json
 import os
 import signal
@@ -94,39 +93,27 @@ def load_distill_config(path: Path | None = None, overrides: dict | None = None)
 def env_config_from_checkpoint(checkpoint: dict, overlays=(), overrides: dict | None = None,
                                source: str = ""):
     """The student's own training config, then ``overlays`` and ``overrides`` (validated)."""
-    from ascento_train.config import TrainConfig, _read_yaml, check_against_robot
+    from ascento_train.config import train_config_from_data
 
-    data = checkpoint["config"]
-    for overlay in overlays:
-        data = deep_merge(data, _read_yaml(Path(overlay)))
-    if overrides:
-        data = deep_merge(data, overrides)
-    config = load_config(TrainConfig, data, source=source)
-    check_against_robot(config)
-    return config
+    return train_config_from_data(checkpoint["config"], overlays, overrides, source=source)
 
 
 @dataclass
 class Teacher:
-    path: str
-    sha256: str
-    iteration: int
+    file: dict  # path, SHA-256, iteration (``checkpoint_file_record``)
     fingerprint: str
     act: Callable[[torch.Tensor], torch.Tensor]
 
     def record(self) -> dict:
-        return {"path": self.path, "sha256": self.sha256, "iteration": self.iteration,
-                "contract_fingerprint": self.fingerprint}
+        return {**self.file, "contract_fingerprint": self.fingerprint}
 
 
 def load_teacher(path: Path) -> Teacher:
     from ascento_train.export import actor_module_from_checkpoint
-    from ascento_train.train import load_checkpoint
+    from ascento_train.train import checkpoint_file_record, load_checkpoint
 
-    path = Path(path)
     checkpoint = load_checkpoint(path)
-    return Teacher(path=str(path), sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
-                   iteration=int(checkpoint["iter"]),
+    return Teacher(file=checkpoint_file_record(path, checkpoint),
                    fingerprint=str(checkpoint.get("contract_fingerprint")),
                    act=actor_module_from_checkpoint(checkpoint))
 
@@ -137,7 +124,7 @@ def check_same_contract(student: dict, student_path: Path, teachers: dict[str, T
     want = str(student.get("contract_fingerprint"))
     for mode, teacher in teachers.items():
         if teacher.fingerprint != want:
-            raise ConfigError(f"--teacher-{mode} {teacher.path}: contract fingerprint "
+            raise ConfigError(f"--teacher-{mode} {teacher.file['path']}: contract fingerprint "
                               f"{teacher.fingerprint} differs from the student's ({student_path}: "
                               f"{want}); a teacher of another observation contract cannot label "
                               f"this student's observations")
@@ -215,18 +202,13 @@ def mode_errors(prediction: torch.Tensor, labels: torch.Tensor, observations: to
             "off_share": float((~on).float().mean())}
 
 
-def _file_record(path: Path, checkpoint: dict) -> dict:
-    return {"path": str(path), "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest(),
-            "iteration": int(checkpoint["iter"])}
-
-
 def distill(env_config, dcfg: DistillConfig, student_path: Path, teacher_on_path: Path,
             teacher_off_path: Path, run_dir: Path, iterations: int, quiet: bool = False) -> dict:
     """Runs ``iterations`` distillation iterations; returns the summary (also summary.json)."""
     from ascento_train.env import AscentoStairEnv
     from ascento_train.export import _actor_from_checkpoint
-    from ascento_train.train import (CHECKPOINT_NAME, RunStats, git_commit, load_checkpoint,
-                                     observation_layout, snapshot_path)
+    from ascento_train.train import (CHECKPOINT_NAME, RunStats, checkpoint_file_record,
+                                     git_commit, load_checkpoint, snapshot_path)
 
     torch.set_num_threads(env_config.run.torch_threads)
     torch.manual_seed(env_config.run.seed)
@@ -235,11 +217,9 @@ def distill(env_config, dcfg: DistillConfig, student_path: Path, teacher_on_path
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     student_ckpt = load_checkpoint(student_path)
-    if student_ckpt.get("observation_terms") != observation_layout():
-        raise ConfigError(f"{student_path}: the checkpoint's observation layout differs from this "
-                          "code's contract")
     teachers = {"on": load_teacher(teacher_on_path), "off": load_teacher(teacher_off_path)}
     check_same_contract(student_ckpt, student_path, teachers)
+    # Refuses a student of another observation layout (check_checkpoint_layout).
     actor, _ = _actor_from_checkpoint(student_ckpt, source=str(student_path))
     std_before = actor.distribution.std_param.detach().clone()
     optimizer = torch.optim.Adam(actor.mlp.parameters(), lr=dcfg.learning_rate)
@@ -261,7 +241,7 @@ def distill(env_config, dcfg: DistillConfig, student_path: Path, teacher_on_path
     start_iteration = int(student_ckpt["iter"])
     state = {"iteration": start_iteration, "env_steps": int(student_ckpt["env_steps"]),
              "wall_time_s": float(student_ckpt["wall_time_s"])}
-    provenance = {"student": _file_record(student_path, student_ckpt),
+    provenance = {"student": checkpoint_file_record(student_path, student_ckpt),
                   "teacher_on": teachers["on"].record(), "teacher_off": teachers["off"].record(),
                   "distill_config": dcfg.to_dict(), "iterations": 0, "env_steps": 0}
     if "distilled_from" in student_ckpt:  # a student distilled before: keep the chain

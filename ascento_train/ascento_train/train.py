@@ -182,6 +182,14 @@ def load_checkpoint(path: Path) -> dict:
     return torch.load(path, map_location="cpu", weights_only=False)
 
 
+def checkpoint_file_record(path: Path, checkpoint: dict) -> dict:
+    """Which checkpoint file a derived one came from: path, SHA-256 and iteration."""
+    import hashlib
+
+    return {"path": str(path), "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest(),
+            "iteration": int(checkpoint["iter"])}
+
+
 def trained_with_time_left(checkpoint: dict) -> bool:
     """Whether the checkpoint's critic was trained with ``critic_inputs.time_left``."""
     return bool((checkpoint.get("config") or {}).get("critic_inputs", {}).get("time_left", False))
