@@ -73,6 +73,10 @@ class TerrainConfig:
     column_env_weights: list[float] = field([], "share of the envs per column (same length as "
                                             "columns, normalised); [] = spread evenly (paper)",
                                             _non_negative_list)
+    column_min_levels: list[int] = field([], "curriculum floor per column (same length as "
+                                         "columns): an env of that column never goes below "
+                                         "this level; [] = 0 everywhere (paper)",
+                                         _non_negative_list)
 
 
 @dataclass
@@ -375,6 +379,12 @@ def check_against_robot(config: TrainConfig) -> None:
             raise ConfigError(f"terrain.column_env_weights: needs one weight >= 0 per column "
                               f"({len(config.terrain.columns)}) with a positive sum, got "
                               f"{weights}") from None
+    floors = config.terrain.column_min_levels
+    if floors and (len(floors) != len(config.terrain.columns)
+                   or max(floors) >= config.terrain.num_levels):
+        raise ConfigError(f"terrain.column_min_levels: needs one level in [0, terrain.num_levels "
+                          f"- 1 = {config.terrain.num_levels - 1}] per column "
+                          f"({len(config.terrain.columns)}), got {floors}")
     rows = config.terrain.stairs_single_step_rows
     if rows > config.terrain.num_levels:
         raise ConfigError(f"terrain.stairs_single_step_rows: {rows} must be 0 or in "

@@ -6,18 +6,35 @@ import numpy as np
 
 class Curriculum:
     """Per-env level on its column: up within ``promote_m``, down beyond ``demote_m``; a robot
-    that succeeds at the top level moves to a random level (against forgetting)."""
+    that succeeds at the top level moves to a random level (against forgetting).
+
+    ``column_min_levels`` (one per column, [] or None = 0 everywhere) is a floor: an env of a
+    column never sits below it, neither at the start, nor after a demotion, nor after the random
+    draw at the top, nor after loading levels saved without it. It puts a column's samples on
+    its hard rows (the highest single steps) while another column of the same kind keeps the
+    whole range."""
 
     def __init__(self, num_envs: int, num_columns: int, num_levels: int, start_level_max: int,
                  promote_m: float, demote_m: float, rng: np.random.Generator,
-                 column_weights: list[float] | None = None):
+                 column_weights: list[float] | None = None,
+                 column_min_levels: list[int] | None = None):
         self.num_levels = int(num_levels)
         self.promote_m = float(promote_m)
         self.demote_m = float(demote_m)
         self.rng = rng
         self.start_level_max = int(start_level_max)
         self.columns = column_assignment(num_envs, num_columns, column_weights)
-        self.levels = rng.integers(0, start_level_max + 1, size=num_envs)
+        floors = np.zeros(num_columns, dtype=np.int64)
+        if column_min_levels:
+            floors = np.asarray(column_min_levels, dtype=np.int64)
+            if floors.shape != (num_columns,) or np.any(floors < 0) or \
+                    np.any(floors >= self.num_levels):
+                raise ValueError(f"column min levels {column_min_levels} do not fit "
+                                 f"{num_columns} columns of {self.num_levels} levels")
+        self.column_min_levels = floors
+        self.env_min_levels = floors[self.columns]
+        self.levels = self._floored(rng.integers(0, start_level_max + 1, size=num_envs))
+        self.raised_to_floor_on_load = 0
         self.randomized_at_top = 0
         self.reassigned_on_load = 0
         self.resized_on_load: tuple[int, int] | None = None  # (saved, now) env counts
@@ -32,12 +49,16 @@ class Curriculum:
         levels = self.levels[env_ids]
         at_top = up & (levels >= self.num_levels - 1)
         levels = np.where(up & ~at_top, levels + 1, levels)
-        levels = np.where(down, np.maximum(levels - 1, 0), levels)
+        floors = self.env_min_levels[env_ids]
+        levels = np.where(down, np.maximum(levels - 1, floors), levels)
         n_top = int(at_top.sum())
         if n_top:
-            levels[at_top] = self.rng.integers(0, self.num_levels, size=n_top)
+            levels[at_top] = self.rng.integers(floors[at_top], self.num_levels)
             self.randomized_at_top += n_top
         self.levels[env_ids] = levels
+
+    def _floored(self, levels: np.ndarray) -> np.ndarray:
+        return np.maximum(levels, self.env_min_levels)
 
     def mean_level(self, num_columns: int) -> np.ndarray:
         return np.array([self.levels[self.columns == c].mean() if np.any(self.columns == c)
@@ -53,9 +74,10 @@ class Curriculum:
         self.randomized_at_top = int(state.get("randomized_at_top", 0))
         self.resized_on_load = None
         self.reassigned_on_load = 0
+        self.raised_to_floor_on_load = 0
         levels = np.minimum(levels, self.num_levels - 1)
         if levels.shape != self.levels.shape:
-            self.levels = self._levels_drawn_from(levels, saved_columns)
+            self.levels = self._raise_to_floor(self._levels_drawn_from(levels, saved_columns))
             self.resized_on_load = (int(levels.size), int(self.levels.size))
             return
         # An env whose column changed (other column weights) takes a level from the saved
@@ -66,7 +88,13 @@ class Curriculum:
         self.reassigned_on_load = int(moved.sum())
         drawn = self._levels_drawn_from(levels, saved_columns)
         levels[moved] = drawn[moved]
-        self.levels = levels
+        self.levels = self._raise_to_floor(levels)
+
+    def _raise_to_floor(self, levels: np.ndarray) -> np.ndarray:
+        """Saved levels under a floor added since (counted, so the resume can say so)."""
+        raised = levels < self.env_min_levels
+        self.raised_to_floor_on_load = int(raised.sum())
+        return self._floored(levels)
 
     def _levels_drawn_from(self, saved_levels: np.ndarray, saved_columns: np.ndarray) -> np.ndarray:
         """Each env draws its level from the saved levels of its own column, so that every

@@ -178,7 +178,8 @@ class AscentoStairEnv:
         self.curriculum = Curriculum(self.num_envs, self.tiles.num_columns, self.tiles.num_levels,
                                      config.terrain.start_level_max, config.task.success_radius_m,
                                      config.task.demote_radius_m, self.rng,
-                                     config.terrain.column_env_weights or None)
+                                     config.terrain.column_env_weights or None,
+                                     config.terrain.column_min_levels or None)
         if initial_levels is not None:
             levels = np.asarray(initial_levels, dtype=np.int64)
             if levels.shape != self.curriculum.levels.shape or \

@@ -409,6 +409,7 @@ def evaluation_config(contract, low_base_support_reach_m: float | None = None,
     config.task.stairs_spawn_yaw_wide_fraction = 0.0  # the paper's spawn (--spawn-yaw-rad: all)
     # A cell is one column of its own tiles: the training's share of envs per column is moot.
     config.terrain.column_env_weights = []
+    config.terrain.column_min_levels = []
     return config
 
 

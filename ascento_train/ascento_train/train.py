@@ -305,6 +305,11 @@ def train(config: TrainConfig, run_dir: Path, resume: Path | None = None,
             print(f"[train] column weights differ from the checkpoint's: "
                   f"{env.curriculum.reassigned_on_load} envs moved to another column and "
                   f"draw their levels from the saved levels of their new column", flush=True)
+        if env.curriculum.raised_to_floor_on_load:
+            print(f"[train] terrain.column_min_levels "
+                  f"{env.curriculum.column_min_levels.tolist()}: "
+                  f"{env.curriculum.raised_to_floor_on_load} envs were below their column's "
+                  f"floor and start at it", flush=True)
         env.pos_bias_switch.load_state_dict(checkpoint["pos_bias"])
         if (isinstance(env.pos_bias_switch, ColumnPosBiasSwitch)
                 and env.pos_bias_switch.restarted_from_single_switch):

@@ -44,6 +44,7 @@ def _hold_rollout(checkpoint: dict, wheels: tuple[int, int], num_envs: int, step
     config.task.hold_position_fraction = 1.0
     config.task.hold_then_go_fraction = 0.0
     config.terrain.column_env_weights = []
+    config.terrain.column_min_levels = []
     terrains, stairs = cell_terrains(config, "other", None, seed)
     tiles = EvalTiles(terrains, stairs, config.terrain.height_grid_resolution_m)
     # The slope column's level 0: the flat tile.

@@ -110,3 +110,35 @@ def test_an_env_built_at_given_levels_copies_each_envs_model_once():
         AscentoStairEnv(small_config(), initial_levels=np.array([0, 2, 0, 0, 0, 0, 0, 0]))
     with pytest.raises(ValueError, match="initial_levels"):
         AscentoStairEnv(small_config(), initial_levels=np.zeros(3, dtype=int))
+
+
+def test_column_floor_holds_at_start_demotion_top_draw_and_load():
+    floors = [0, 7, 0]
+    c = Curriculum(300, 3, 12, 0, 0.2, 0.5, np.random.default_rng(0), None, floors)
+    high = c.columns == 1
+    assert (c.levels[high] == 7).all() and (c.levels[~high] == 0).all()
+    c.update(np.arange(300), np.full(300, np.inf))  # every env demoted
+    assert (c.levels[high] == 7).all() and (c.levels[~high] == 0).all()
+    c.levels[:] = 11
+    c.update(np.arange(300), np.zeros(300))  # every env succeeds at the top
+    assert c.levels[high].min() == 7 and len(np.unique(c.levels[high])) == 5
+    assert c.levels[~high].min() < 7  # the other columns keep the whole range
+    saved = Curriculum(300, 3, 12, 0, 0.2, 0.5, np.random.default_rng(1))
+    saved.levels[:] = 3
+    c.load_state_dict(saved.state_dict())
+    assert c.raised_to_floor_on_load == int(high.sum())
+    assert (c.levels[high] == 7).all() and (c.levels[~high] == 3).all()
+    for bad in ([0, 7], [0, 12, 0], [0, -1, 0]):
+        with pytest.raises(ValueError, match="column min levels"):
+            Curriculum(6, 3, 12, 0, 0.2, 0.5, np.random.default_rng(0), None, bad)
+
+
+def test_column_floor_is_validated_at_startup_naming_the_key():
+    from ascento_core.config import ConfigError
+    from ascento_train.config import load_train_config
+    with pytest.raises(ConfigError, match="terrain.column_min_levels"):
+        load_train_config(overrides={"terrain": {"column_min_levels": [0, 7]}})
+    with pytest.raises(ConfigError, match="terrain.column_min_levels"):
+        load_train_config(overrides={"terrain": {"column_min_levels": [0, 12, 0, 0, 0, 0]}})
+    config = load_train_config(overrides={"terrain": {"column_min_levels": [0, 7, 0, 0, 0, 0]}})
+    assert config.terrain.column_min_levels == [0, 7, 0, 0, 0, 0]

@@ -91,8 +91,10 @@ def export_actor_trained_with(policy_dir, *overlays):
 
 def test_protocol_runs_an_actor_trained_with_column_weights(tmp_path):
     # Regression: the recorded training config's six column weights met the cell's one column.
-    trained = export_actor_trained_with(tmp_path, "phase2_low_entropy.yaml", "stairs_focus.yaml")
-    assert trained.terrain.column_env_weights
+    # Its column floor (stairs_high_column.yaml) must not lift the cell's rows either.
+    trained = export_actor_trained_with(tmp_path, "phase2_low_entropy.yaml", "stairs_focus.yaml",
+                                        "stairs_high_column.yaml")
+    assert trained.terrain.column_env_weights and trained.terrain.column_min_levels
     result = run_protocol(tmp_path, trials=4, heights=(0.14,), include_other=False)
     assert [c["trials"] for c in result["cells"]] == [4, 4]
 
