@@ -370,9 +370,9 @@ def check_against_robot(config: TrainConfig) -> None:
                               f"{sorted(known)}")
     if not config.terrain.columns:
         raise ConfigError("terrain.columns: needs at least one terrain kind")
+    from ascento_train.curriculum import column_assignment, column_floors
     weights = config.terrain.column_env_weights
     if weights:
-        from ascento_train.curriculum import column_assignment
         try:  # the curriculum's own check, before any physics is built
             column_assignment(len(config.terrain.columns), len(config.terrain.columns), weights)
         except ValueError:
@@ -380,11 +380,12 @@ def check_against_robot(config: TrainConfig) -> None:
                               f"({len(config.terrain.columns)}) with a positive sum, got "
                               f"{weights}") from None
     floors = config.terrain.column_min_levels
-    if floors and (len(floors) != len(config.terrain.columns)
-                   or max(floors) >= config.terrain.num_levels):
+    try:  # the curriculum's own check, as for the weights
+        column_floors(floors, len(config.terrain.columns), config.terrain.num_levels)
+    except ValueError:
         raise ConfigError(f"terrain.column_min_levels: needs one level in [0, terrain.num_levels "
                           f"- 1 = {config.terrain.num_levels - 1}] per column "
-                          f"({len(config.terrain.columns)}), got {floors}")
+                          f"({len(config.terrain.columns)}), got {floors}") from None
     rows = config.terrain.stairs_single_step_rows
     if rows > config.terrain.num_levels:
         raise ConfigError(f"terrain.stairs_single_step_rows: {rows} must be 0 or in "

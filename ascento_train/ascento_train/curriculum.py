@@ -24,15 +24,8 @@ class Curriculum:
         self.rng = rng
         self.start_level_max = int(start_level_max)
         self.columns = column_assignment(num_envs, num_columns, column_weights)
-        floors = np.zeros(num_columns, dtype=np.int64)
-        if column_min_levels:
-            floors = np.asarray(column_min_levels, dtype=np.int64)
-            if floors.shape != (num_columns,) or np.any(floors < 0) or \
-                    np.any(floors >= self.num_levels):
-                raise ValueError(f"column min levels {column_min_levels} do not fit "
-                                 f"{num_columns} columns of {self.num_levels} levels")
-        self.column_min_levels = floors
-        self.env_min_levels = floors[self.columns]
+        self.column_min_levels = column_floors(column_min_levels, num_columns, self.num_levels)
+        self.env_min_levels = self.column_min_levels[self.columns]
         self.levels = self._floored(rng.integers(0, start_level_max + 1, size=num_envs))
         self.raised_to_floor_on_load = 0
         self.randomized_at_top = 0
@@ -74,7 +67,6 @@ class Curriculum:
         self.randomized_at_top = int(state.get("randomized_at_top", 0))
         self.resized_on_load = None
         self.reassigned_on_load = 0
-        self.raised_to_floor_on_load = 0
         levels = np.minimum(levels, self.num_levels - 1)
         if levels.shape != self.levels.shape:
             self.levels = self._raise_to_floor(self._levels_drawn_from(levels, saved_columns))
@@ -108,6 +100,17 @@ class Curriculum:
             if pool.size:
                 levels[mine] = self.rng.choice(pool, size=mine.size)
         return levels
+
+
+def column_floors(min_levels: list[int] | None, num_columns: int, num_levels: int) -> np.ndarray:
+    """The level floor of each column ([] or None: 0 everywhere)."""
+    if not min_levels:
+        return np.zeros(num_columns, dtype=np.int64)
+    floors = np.asarray(min_levels, dtype=np.int64)
+    if floors.shape != (num_columns,) or np.any(floors < 0) or np.any(floors >= num_levels):
+        raise ValueError(f"column min levels {min_levels} do not fit {num_columns} columns of "
+                         f"{num_levels} levels")
+    return floors
 
 
 def column_assignment(num_envs: int, num_columns: int,
