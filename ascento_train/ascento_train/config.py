@@ -218,6 +218,12 @@ class RewardConfig:
                                          "force", positive)
 
 
+# What training adds to the physics' randomization (friction, mass, motor strength, gains):
+# uniform noise on the actor's observation, its one-step delay, pushes of the base. An
+# evaluation may apply some of them (``ascento eval --disturbed``).
+DISTURBANCES = ("noise", "delay", "pushes")
+
+
 @dataclass
 class RandomizationConfig:
     friction_range: list[float] = field([0.4, 1.0], "terrain and wheel sliding friction, uniform",

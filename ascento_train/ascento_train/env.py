@@ -22,7 +22,7 @@ from ascento_core.robot import load_robot
 from ascento_core.terrain import support_height_m
 
 from ascento_train import rewards as R
-from ascento_train.config import TrainConfig
+from ascento_train.config import DISTURBANCES, TrainConfig
 from ascento_train.curriculum import Curriculum
 from ascento_train.physics import MujocoRolloutBackend, PhysicsBackend, sensor_layout
 from ascento_train.tiles import TileGrid
@@ -153,10 +153,13 @@ class AscentoStairEnv:
     def __init__(self, config: TrainConfig, num_envs: int | None = None, *, seed: int | None = None,
                  backend: PhysicsBackend | None = None, tiles: TileGrid | None = None,
                  training: bool = True, compute_critic: bool = True,
-                 initial_levels: np.ndarray | None = None):
+                 initial_levels: np.ndarray | None = None, disturbances=None):
         """``initial_levels``: each env's curriculum level from the start (an evaluation's spread
         over its tiles), set before the physics copies one model per env, so the first reset
-        does not copy them all again."""
+        does not copy them all again. ``disturbances``: which of ``DISTURBANCES`` of
+        ``config.randomization`` apply (the actor's observation noise, the one-step delay, the
+        pushes); None = all of them when ``training``, none otherwise (an evaluation may ask
+        for some, ``ascento eval --disturbed``)."""
         self.cfg = config
         self.robot = load_robot()
         self.num_envs = int(num_envs or config.ppo.num_envs)
@@ -200,9 +203,17 @@ class AscentoStairEnv:
         self.action_offset = np.where(self.pos_mask, self.robot.default_position_rad, 0.0)
         self.ctrl_low = model0.actuator_ctrlrange[:, 0].copy()
         self.ctrl_high = model0.actuator_ctrlrange[:, 1].copy()
-        self.delay = DelayRandomizer(config.randomization.delay_probability if training else 0.0,
-                                     self.rng)
-        self.noise_level = config.randomization.observation_noise_level if training else 0.0
+        if disturbances is None:
+            disturbances = DISTURBANCES if training else ()
+        unknown = set(disturbances) - set(DISTURBANCES)
+        if unknown:
+            raise ValueError(f"disturbances: unknown {sorted(unknown)} (known: {DISTURBANCES})")
+        self.disturbances = frozenset(disturbances)
+        self.delay = DelayRandomizer(
+            config.randomization.delay_probability if "delay" in self.disturbances else 0.0,
+            self.rng)
+        self.noise_level = (config.randomization.observation_noise_level
+                            if "noise" in self.disturbances else 0.0)
         best = R.position_best_episode_sum(config.rewards.position)
         if config.rewards.pos_bias_per_column:
             self.pos_bias_switch = R.ColumnPosBiasSwitch(
@@ -646,7 +657,7 @@ class AscentoStairEnv:
 
     def _apply_pushes(self):
         rz = self.cfg.randomization
-        if not self.training or rz.push_max_speed_m_s <= 0.0:
+        if "pushes" not in self.disturbances or rz.push_max_speed_m_s <= 0.0:
             return
         self.push_timer_s -= self.dt
         ids = np.flatnonzero(self.push_timer_s <= 0.0)

@@ -4,7 +4,8 @@ Cells: single steps of 14/18/22/26/30 cm and "other terrains" (the non-stairs cu
 all levels), each with stair mode on and off; ``--trials`` episodes per cell (2000 default), one
 robot per trial, success = base within 20 cm of the goal at the end of the 6 s episode. The
 actor runs from its exported TorchScript file and metadata, as deployed: no observation noise,
-no pushes, no delay; friction, mass and motor strength are drawn from the training ranges.
+no pushes, no delay (``--disturbed``: training's, a variant); friction, mass and motor
+strength are drawn from the training ranges.
 A trial fails on a fall: base or thigh contact, tilt, a low base or leaving the tile, with the
 protocol's definitions (``config/train.yaml``'s ``task`` section as it is now, not the actor's
 training record: every actor is measured by the same rule); each cell counts its falls by
@@ -27,6 +28,7 @@ import torch
 from ascento_core.contract import ContractError
 from ascento_core.math3d import wrap_angle, yaw_from_quat
 from ascento_core.terrain import make_terrain
+from ascento_train.config import DISTURBANCES
 
 STEP_HEIGHTS_M = (0.14, 0.18, 0.22, 0.26, 0.30)
 PAPER_ASCENTO = {  # Table "Simulation Results for Step Climbing", Ascento rows, %
@@ -94,19 +96,22 @@ SPINNING_YAW_RATE_RAD_S = 2.0
 
 def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None,
                   stair_mode: bool, trials: int, seed: int, hold_first_s: float = 0.0,
-                  hold_keeps_stair_mode: bool = False) -> dict:
+                  hold_keeps_stair_mode: bool = False, disturbed=()) -> dict:
     from ascento_train.env import TERMINATION_CAUSES, AscentoStairEnv
 
     terrains, stairs = cell_terrains(config, terrain, height_m, seed)
     tiles = EvalTiles(terrains, stairs, config.terrain.height_grid_resolution_m)
     # Spread trials evenly over the cell's tiles (levels of the one column).
     env = AscentoStairEnv(config, trials, seed=seed, tiles=tiles, training=False,
-                          compute_critic=False, initial_levels=np.arange(trials) % len(terrains))
+                          compute_critic=False, initial_levels=np.arange(trials) % len(terrains),
+                          disturbances=tuple(disturbed))
     env.stair_mode_override = 1.0 if stair_mode else 0.0
     env.hold_first_s = hold_first_s if hold_first_s > 0.0 else None
     env.hold_keeps_stair_mode = hold_keeps_stair_mode
     env.reset()
     obs = env.get_observations()["policy"]
+    # Drawn at the reset over the robot's height command range, as in training; a trial keeps it.
+    height_command = env.height_command.copy()
     result = np.full(trials, np.nan)
     fell = np.zeros(trials, dtype=bool)
     cause = np.full(trials, -1)
@@ -209,7 +214,10 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             "yaw_rate_abs_p50_rad_s": float(np.nanmedian(yaw_rate)),
             "spinning_rate": float((yaw_rate > SPINNING_YAW_RATE_RAD_S).mean()),
             "thigh_touched_rate": float(thigh_touched.mean()),
-            "thigh_contact_ends_trial": bool(config.task.terminate_on_thigh_contact)}
+            "thigh_contact_ends_trial": bool(config.task.terminate_on_thigh_contact),
+            "disturbed": sorted(disturbed)}
+    if "pushes" in disturbed:
+        cell["pushes_per_trial"] = float(env.counters["pushes"]) / trials
     if hold_first_s > 0.0:
         cell.update(hold_outcomes(success, heading_error_at_go, drift_at_go))
     # The levels were set above and an evaluation env never moves them.
@@ -218,6 +226,8 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
         cell.update(step_outcomes(success, fell, max_advance, max_rise, last_rise, height_m))
         cell.update(approach_outcomes(success, max_retreat, spawn_distance,
                                       config.task.spawn_distance_to_step_m))
+        cell.update(height_command_outcomes(success, thigh_touched, height_command,
+                                            env.robot.height_command_range_m))
     else:
         cell.update(rates_by_kind(trial_kinds, success, fell))
         cell.update(near_miss_outcomes(result, fell, bearing_error, config.task.success_radius_m,
@@ -229,7 +239,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
         "kind": trial_kinds, "level": env.curriculum.levels.astype(int).tolist(),
         "start_goal_distance_m": start_goal_distance, "start_goal_bearing_rad": start_goal_bearing,
         "final_distance_m": result, "success": success, "fell": fell, "cause": cause,
-        "thigh_touched": thigh_touched,
+        "thigh_touched": thigh_touched, "height_command_m": height_command,
         "final_bearing_error_rad": bearing_error, "yaw_rate_abs_mean_rad_s": yaw_rate,
         "path_length_m": path_length, "last_second_path_m": recent_path.sum(axis=0),
         "final_heading_error_rad": heading_error,
@@ -365,6 +375,31 @@ def approach_outcomes(success, max_retreat_m, spawn_distance_m, spawn_range_m,
             "spawn_split_m": float(middle)}
 
 
+HEIGHT_COMMAND_BINS = 4
+
+
+def height_command_outcomes(success, thigh_touched, height_command_m, command_range_m,
+                            bins: int = HEIGHT_COMMAND_BINS) -> dict:
+    """A step cell's success and thigh-touch rates per equal bin of the trials' height command
+    (m, over ``command_range_m``; the last bin includes its upper edge). Why: at 26 cm the
+    thigh's lower end sits near the step's edge at the default height, so whether the body
+    height an operator commands decides the climb is a deployment question. Rates of an empty
+    bin are None."""
+    success = np.asarray(success, dtype=bool)
+    touched = np.asarray(thigh_touched, dtype=bool)
+    command = np.asarray(height_command_m, dtype=np.float64)
+    edges = np.linspace(command_range_m[0], command_range_m[1], bins + 1)
+    index = np.clip(np.searchsorted(edges, command, side="right") - 1, 0, bins - 1)
+    rows = []
+    for b in range(bins):
+        mask = index == b
+        rows.append({"low_m": float(edges[b]), "high_m": float(edges[b + 1]),
+                     "trials": int(mask.sum()),
+                     "success_rate": float(success[mask].mean()) if mask.any() else None,
+                     "thigh_touched_rate": float(touched[mask].mean()) if mask.any() else None})
+    return {"by_height_command": rows}
+
+
 def step_outcomes(success, fell, max_advance_m, max_rise_m, last_rise_m, height_m) -> dict:
     """Shares of a step cell's trials: the base came within 0.25 m of the riser; it ended on
     top (last base height >= 70 % of the step above its start) without success (on top, off
@@ -419,7 +454,7 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
                  hold_first_s: float = 0.0, hold_keeps_stair_mode: bool = False,
                  per_trial: list | None = None, spawn_yaw_rad: float | None = None,
                  thigh_contact_ends_trial: bool | None = None,
-                 other_stair_modes=None) -> dict:
+                 other_stair_modes=None, disturbed=()) -> dict:
     """The protocol's cells for the exported actor in ``policy_dir``. ``other_stair_modes``:
     the stair modes of the other-terrains cells (None = ``stair_modes``'), e.g. a read of the
     steps with stair mode on and of the other terrains in both modes. ``per_trial``: a list
@@ -428,7 +463,11 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
     spawns turned this far from facing the step, either sign (None = the paper's +-0.1 rad; the
     other terrains' spawn headings are random either way). ``thigh_contact_ends_trial``:
     None = the protocol's rule (config/train.yaml's task.terminate_on_thigh_contact), False =
-    legged_gym's standard rule (only the base's contact ends a trial)."""
+    legged_gym's standard rule (only the base's contact ends a trial). ``disturbed``: which of
+    training's disturbances the actor meets (names of ``ascento_train.config.DISTURBANCES``:
+    uniform observation noise, the one-step delay, pushes; ``config.randomization``'s values),
+    the conditions a real robot adds to the sim's."""
+    disturbed = tuple(d for d in DISTURBANCES if d in set(disturbed))
     from ascento_train.export import load_exported
 
     if not hold_first_s >= 0.0:
@@ -462,7 +501,8 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
             kinds.append(("other", None))
         for kind, height_m in kinds:
             cells.append(evaluate_cell(policy, contract, config, kind, height_m, mode, trials,
-                                       seed, hold_first_s, hold_keeps_stair_mode))
+                                       seed, hold_first_s, hold_keeps_stair_mode,
+                                       disturbed=disturbed))
             if progress:
                 progress(cells[-1])
     for cell in cells:
@@ -476,8 +516,24 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
             "hold_first_s": float(hold_first_s),
             "hold_keeps_stair_mode": bool(hold_keeps_stair_mode),
             "spawn_yaw_rad": None if spawn_yaw_rad is None else float(spawn_yaw_rad),
+            "disturbances": disturbances_record(config, disturbed) if disturbed else None,
             "stair_mode_note": stair_mode_note, "ablations": trained_ablations(contract),
             "cells": cells}
+
+
+def disturbances_record(config, disturbed) -> dict:
+    """What ``--disturbed`` applied (``disturbed``: names of ``DISTURBANCES``), with the
+    evaluation configuration's values."""
+    rz = config.randomization
+    record = {"applied": list(disturbed)}
+    if "noise" in disturbed:
+        record["observation_noise_level"] = float(rz.observation_noise_level)
+    if "delay" in disturbed:
+        record["delay_probability"] = float(rz.delay_probability)
+    if "pushes" in disturbed:
+        record["push_max_speed_m_s"] = float(rz.push_max_speed_m_s)
+        record["push_interval_s"] = float(rz.push_interval_s)
+    return record
 
 
 # A turn-in-place trial has turned once its heading is this close to the goal heading.
@@ -634,6 +690,20 @@ def markdown_table(result: dict, name: str = "") -> str:
         lines.append(f"Falls: {rule}. Trials whose thigh touched (%): " + ", ".join(
             f"{_cell_name(c)} {'on' if c['stair_mode'] else 'off'} "
             f"{100 * c['thigh_touched_rate']:.1f}" for c in touched) + ".")
+    if result.get("disturbances"):
+        d = result["disturbances"]
+        parts = []
+        if "observation_noise_level" in d:
+            parts.append(f"the actor's observation carries training's uniform noise (level "
+                         f"{d['observation_noise_level']:g})")
+        if "delay_probability" in d:
+            parts.append(f"in {100 * d['delay_probability']:.0f} % of the steps it gets the "
+                         "previous step's observation (one control period late)")
+        if "push_max_speed_m_s" in d:
+            parts.append(f"the base is pushed by up to {d['push_max_speed_m_s']:g} m/s every "
+                         f"{d['push_interval_s']:g} s")
+        lines.append(f"Disturbed (`--disturbed {' '.join(d['applied'])}`, training's "
+                     f"disturbances): " + "; ".join(parts) + ".")
     if result.get("stair_mode_note"):
         lines.append(f"This actor was {result['stair_mode_note']}; compare its bool off row with "
                      "the paper's no bool (ablation) row.")
@@ -651,6 +721,21 @@ def markdown_table(result: dict, name: str = "") -> str:
                 f"{100 * c['on_top_off_goal_rate']:.1f} | {100 * c['tried_not_up_rate']:.1f} | "
                 f"{100 * c['reached_riser_rate']:.1f} | {100 * c['max_base_rise_m_p50']:.1f} | "
                 f"{approach_columns(c)} |")
+    command_cells = [c for c in outcome_cells if c.get("by_height_command")]
+    if command_cells:
+        bins = command_cells[0]["by_height_command"]
+        lines += ["", "Step trials by their height command (success / thigh touched, % of the "
+                  "bin's trials; the command is drawn per trial over the robot's range, as in "
+                  "training):", "",
+                  "| step | stair mode | " + " | ".join(
+                      f"{100 * b['low_m']:.0f}-{100 * b['high_m']:.0f} cm" for b in bins) + " |",
+                  "|" + "---|" * (2 + len(bins))]
+        for c in command_cells:
+            lines.append(
+                f"| {round(c['height_m'] * 100)} cm | {'on' if c['stair_mode'] else 'off'} | "
+                + " | ".join("-" if b["success_rate"] is None else
+                             f"{100 * b['success_rate']:.1f} / {100 * b['thigh_touched_rate']:.1f}"
+                             for b in c["by_height_command"]) + " |")
     kind_cells = [c for c in result["cells"] if "success_by_kind" in c]
     if kind_cells:
         kinds = sorted({k for c in kind_cells for k in c["success_by_kind"]})
@@ -857,7 +942,8 @@ def run(args) -> int:
     variants = [flag for flag, given in (
         ("--spawn-yaw-rad", args.spawn_yaw_rad is not None),
         ("--hold-first-s", args.hold_first_s > 0.0),
-        ("--thigh-contact-continues", args.thigh_contact_continues)) if given]
+        ("--thigh-contact-continues", args.thigh_contact_continues),
+        ("--disturbed", args.disturbed is not None)) if given]
     if len(variants) > 1:
         print(f"ascento eval: {' and '.join(variants)} are variants of the protocol; run "
               "them one at a time", file=sys.stderr)
@@ -874,7 +960,8 @@ def run(args) -> int:
                               hold_keeps_stair_mode=args.hold_keeps_stair_mode,
                               per_trial=per_trial, spawn_yaw_rad=args.spawn_yaw_rad,
                               thigh_contact_ends_trial=(False if args.thigh_contact_continues
-                                                        else None))
+                                                        else None),
+                              disturbed=disturbed_names(args.disturbed))
     except (ContractError, FileNotFoundError, ValueError) as error:
         print(f"ascento eval: {error}", file=sys.stderr)
         return 2
@@ -889,7 +976,9 @@ def run(args) -> int:
     stem, key = (("eval_hold_first", "hold_first") if hold_first else
                  ("eval_spawn_yaw", "spawn_yaw") if oblique else
                  ("eval_thigh_continues", "thigh_contact_continues")
-                 if args.thigh_contact_continues else ("eval", None))
+                 if args.thigh_contact_continues else
+                 disturbed_stem_and_key(args.disturbed) if args.disturbed is not None else
+                 ("eval", None))
     if not args.no_write:
         write_outputs(args.policy, result, Path(args.policy).name, stem=stem)
         if args.record:
@@ -899,6 +988,8 @@ def run(args) -> int:
                 record["hold_first_s"] = args.hold_first_s
             if oblique:
                 record["spawn_yaw_rad"] = args.spawn_yaw_rad
+            if args.disturbed is not None:
+                record["disturbances"] = result["disturbances"]
             update_evaluation(args.policy, record, key=key)
     if args.json:
         print(json.dumps(result))
@@ -921,6 +1012,7 @@ def run_turn(args) -> int:
         ("--hold-keeps-stair-mode", args.hold_keeps_stair_mode),
         ("--spawn-yaw-rad", args.spawn_yaw_rad is not None),
         ("--thigh-contact-continues", args.thigh_contact_continues),
+        ("--disturbed", args.disturbed is not None),
         ("--heights", args.heights is not None), ("--no-other", args.no_other)) if given]
     if unused:
         print(f"ascento eval: --turn-in-place does not take {', '.join(unused)} (it runs on "
@@ -945,6 +1037,20 @@ def run_turn(args) -> int:
                               key="turn_in_place")
     print(json.dumps(result) if args.json else turn_in_place_table(result, name))
     return 0
+
+
+def disturbed_names(given) -> tuple:
+    """``--disturbed``'s names: none given = all; None = the option was not given."""
+    if given is None:
+        return ()
+    return tuple(d for d in DISTURBANCES if d in set(given)) if given else DISTURBANCES
+
+
+def disturbed_stem_and_key(given) -> tuple[str, str]:
+    names = disturbed_names(given)
+    if names == DISTURBANCES:
+        return "eval_disturbed", "disturbed"
+    return "eval_disturbed_" + "_".join(names), "disturbed_" + "_".join(names)
 
 
 def add_protocol_arguments(parser, *, trials: int, heights_m) -> None:
@@ -976,6 +1082,13 @@ def add_protocol_arguments(parser, *, trials: int, heights_m) -> None:
                         "the paper's setup is built on; default: config/train.yaml's "
                         "task.terminate_on_thigh_contact, true). Trials whose thigh touched "
                         "are counted either way (thigh_touched_rate)")
+    parser.add_argument("--disturbed", nargs="*", default=None, choices=DISTURBANCES,
+                        metavar="KIND",
+                        help="the actor meets training's disturbances: 'noise' (uniform "
+                        "observation noise), 'delay' (the one-step, 20 ms delay in half the "
+                        "steps), 'pushes' (random pushes of the base); none named = all three "
+                        "(config/train.yaml's randomization section): the conditions a real "
+                        "robot adds. A variant of the protocol (files eval_disturbed[_KIND...].*)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 

@@ -174,7 +174,10 @@ def load_exported(policy_dir: Path):
 
 
 # Records kept beside the paper protocol's in metadata.json's evaluation (their key).
-EXTRA_EVALUATIONS = ("hold_first", "turn_in_place")
+# Record keys of the protocol's variants and probes (``ascento eval``'s ``key``), kept when
+# the protocol itself is recorded again; "disturbed" also names its subsets ("disturbed_delay").
+EXTRA_EVALUATIONS = ("hold_first", "turn_in_place", "spawn_yaw", "thigh_contact_continues",
+                     "disturbed")
 
 
 def update_evaluation(policy_dir: Path, evaluation: dict, key: str | None = None) -> None:
@@ -183,7 +186,8 @@ def update_evaluation(policy_dir: Path, evaluation: dict, key: str | None = None
     contract = load_contract(Path(policy_dir) / METADATA)
     record = dict(contract.evaluation) if isinstance(contract.evaluation, dict) else {}
     if key is None:
-        kept = {k: record[k] for k in EXTRA_EVALUATIONS if k in record}
+        kept = {k: v for k, v in record.items()
+                if k in EXTRA_EVALUATIONS or k.startswith("disturbed_")}
         contract.evaluation = {**evaluation, **kept}
     else:
         record[key] = evaluation

@@ -95,7 +95,7 @@ def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other
                       hold_first_s: float = 0.0, hold_keeps_stair_mode: bool = False,
                       spawn_yaw_rad: float | None = None,
                       thigh_contact_ends_trial: bool | None = None,
-                      other_stair_mode_off: bool = True) -> dict:
+                      other_stair_mode_off: bool = True, disturbed=()) -> dict:
     from ascento_train.evaluate import run_protocol
     from ascento_train.export import export_checkpoint
 
@@ -108,7 +108,8 @@ def evaluate_snapshot(path: Path, trials: int, seed: int, heights, include_other
                             hold_first_s=hold_first_s,
                             hold_keeps_stair_mode=hold_keeps_stair_mode,
                             spawn_yaw_rad=spawn_yaw_rad,
-                            thigh_contact_ends_trial=thigh_contact_ends_trial)
+                            thigh_contact_ends_trial=thigh_contact_ends_trial,
+                            disturbed=disturbed)
 
 
 AVERAGES_DIR = "averages"
@@ -154,6 +155,8 @@ def format_row(row: dict) -> str:
 
 
 def run(args) -> int:
+    from ascento_train.evaluate import disturbed_names
+
     from ascento_train.export import export_checkpoint
 
     if args.average < 1:
@@ -182,7 +185,8 @@ def run(args) -> int:
                                    args.low_base_support_reach_m, args.hold_first_s,
                                    args.hold_keeps_stair_mode, args.spawn_yaw_rad,
                                    False if args.thigh_contact_continues else None,
-                                   other_stair_mode_off=not args.other_stair_mode_on_only)
+                                   other_stair_mode_off=not args.other_stair_mode_on_only,
+                                   disturbed=disturbed_names(args.disturbed))
         rows.append(summarize(iteration, path, result))
         if result.get("stair_mode_note") and not args.json:
             print(f"[select] iteration {iteration}: {result['stair_mode_note']}",
@@ -200,6 +204,7 @@ def run(args) -> int:
            "hold_first_s": args.hold_first_s, "hold_keeps_stair_mode": args.hold_keeps_stair_mode,
            "spawn_yaw_rad": args.spawn_yaw_rad,
            "thigh_contact_ends_trial": thigh_contact_ends_trial,
+           "disturbed": list(disturbed_names(args.disturbed)),
            "heights_m": list(heights), "min_other": args.min_other,
            "other_stair_mode_off": not (args.no_other or args.other_stair_mode_on_only),
            "max_spinning": args.max_spinning, "average": args.average, "rows": rows, "best": best,
@@ -213,7 +218,9 @@ def run(args) -> int:
         print(f"best: iteration {best['iteration']} ({best['checkpoint']})"
               + (f", exported to {args.export_best}" if args.export_best else "")
               + ("" if thigh_contact_ends_trial
-                 else " (legged_gym's contact rule: --thigh-contact-continues)"))
+                 else " (legged_gym's contact rule: --thigh-contact-continues)")
+              + (f" (with training's disturbances: {' '.join(disturbed_names(args.disturbed))})"
+                 if args.disturbed is not None else ""))
     return 0 if best is not None else 1
 
 

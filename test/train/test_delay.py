@@ -33,3 +33,31 @@ def test_half_probability_delays_about_half_of_the_envs():
     out = d.apply(np.ones((n, 1)), np.zeros(n, dtype=bool))
     assert abs((out == 0.0).mean() - 0.5) < 0.02
     assert abs(d.delayed_fraction - 0.5) < 0.02
+
+
+def test_env_disturbances_default_to_training_and_can_be_chosen_one_by_one():
+    import pytest
+
+    from ascento_train.env import AscentoStairEnv
+    from conftest import small_config
+
+    config = small_config(randomization={"delay_probability": 0.5, "observation_noise_level": 1.0,
+                                         "push_max_speed_m_s": 0.5})
+    training = AscentoStairEnv(config)
+    assert training.disturbances == {"noise", "delay", "pushes"}
+    assert training.delay.probability == 0.5 and training.noise_level == 1.0
+    evaluation = AscentoStairEnv(config, training=False)
+    assert evaluation.disturbances == set()
+    assert evaluation.delay.probability == 0.0 and evaluation.noise_level == 0.0
+    delayed = AscentoStairEnv(config, training=False, disturbances=("delay",))
+    assert delayed.delay.probability == 0.5 and delayed.noise_level == 0.0
+    # Pushes only where asked for: every env's push timer run out, one step each.
+    for env, pushed in ((delayed, 0), (AscentoStairEnv(config, training=False,
+                                                       disturbances=("pushes",)), 8)):
+        env.reset()
+        env.push_timer_s[:] = 0.0
+        before = env.counters["pushes"]
+        env._apply_pushes()
+        assert env.counters["pushes"] - before == pushed
+    with pytest.raises(ValueError, match="wind"):
+        AscentoStairEnv(config, training=False, disturbances=("wind",))

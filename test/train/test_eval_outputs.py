@@ -5,10 +5,11 @@ import numpy as np
 import pytest
 
 import ascento_train.evaluate as evaluate_module
+from ascento_core.robot import load_robot
 from ascento_train.env import TERMINATION_CAUSES
 from ascento_train.curve import COLORS, render_lines, write_learning_curve
-from ascento_train.evaluate import (approach_outcomes, goal_direction_outcomes, markdown_table,
-                                     near_miss_outcomes, rates_by_kind, run_protocol,
+from ascento_train.evaluate import (approach_outcomes, goal_direction_outcomes,
+                                     height_command_outcomes, markdown_table, near_miss_outcomes, rates_by_kind, run_protocol,
                                      step_outcomes, write_outputs, write_per_trial_csv)
 from ascento_train.export import export_random_actor
 
@@ -33,6 +34,13 @@ def test_protocol_cells_and_outputs(tmp_path):
     assert "| 14 cm | on |" in table and "tried, not up (one wheel up at most)" in table
     assert all(0.0 <= c["backed_off_rate"] <= 1.0 and c["spawn_split_m"] == 0.65 for c in cells)
     assert "backed off > 30 cm (their success)" in table
+    for c in cells:
+        bins = c["by_height_command"]
+        low_m, high_m = load_robot().height_command_range_m
+        assert [b["low_m"] for b in bins] == pytest.approx(np.linspace(low_m, high_m, 5)[:-1])
+        assert sum(b["trials"] for b in bins) == 6
+    assert "Step trials by their height command" in table
+    assert f"| {100 * low_m:.0f}-{100 * bins[0]['high_m']:.0f} cm |" in table
     assert "Falls by cause" in table and "| base contact | thigh contact | tilt |" in table
     assert all(c["yaw_rate_abs_p50_rad_s"] >= 0.0 and 0.0 <= c["spinning_rate"] <= 1.0
                for c in cells)
@@ -264,6 +272,20 @@ def test_goal_direction_outcomes_bin_by_the_spawn_bearing_and_track_the_far_goal
                                                     "fall_rate": None}
 
 
+def test_height_command_outcomes_bin_trials_over_the_command_range():
+    success = np.array([True, False, True, True, False, False])
+    touched = np.array([False, True, False, True, True, False])
+    # Bins of 0.30-0.35, ..., 0.45-0.50 m; the range's upper edge falls in the last bin.
+    command = np.array([0.30, 0.34, 0.36, 0.49, 0.50, 0.351])
+    rows = height_command_outcomes(success, touched, command, (0.30, 0.50))["by_height_command"]
+    assert [r["trials"] for r in rows] == [2, 2, 0, 2]
+    assert rows[0]["success_rate"] == 0.5 and rows[0]["thigh_touched_rate"] == 0.5
+    assert rows[1]["success_rate"] == 0.5 and rows[1]["thigh_touched_rate"] == 0.0
+    assert rows[2]["success_rate"] is None and rows[2]["thigh_touched_rate"] is None
+    assert rows[3]["success_rate"] == 0.5 and rows[3]["thigh_touched_rate"] == 1.0
+    assert rows[3]["high_m"] == pytest.approx(0.50)
+
+
 def test_per_trial_rows_cover_every_trial_of_every_cell(tmp_path):
     # The shipped default actor, so that trials stay upright and run their 6 s (a random actor
     # falls within a second and would leave the per-second columns empty).
@@ -283,6 +305,11 @@ def test_per_trial_rows_cover_every_trial_of_every_cell(tmp_path):
         assert np.all(np.asarray(table["path_length_m"]) >= np.asarray(table["last_second_path_m"]) - 1e-12)
         assert np.all(np.abs(np.asarray(table["final_heading_error_rad"])) <= np.pi + 1e-9)
     assert sorted(set(other_table["kind"])) <= ["obstacles", "pyramid", "rough_pyramid", "slope"]
+    # The height command is drawn per trial over the robot model's range.
+    for table in (step_table, other_table):
+        command = np.asarray(table["height_command_m"])
+        low_m, high_m = load_robot().height_command_range_m
+        assert np.all((command >= low_m) & (command <= high_m)) and np.ptp(command) > 0.0
     # Trials that ran their 6 s have every per-second sample, and between the 5 s sample and
     # the end the distance changed by at most the last second's path (plus the final step).
     ran = ~np.asarray(other_table["fell"])
@@ -356,3 +383,58 @@ def test_thigh_contact_rule_is_the_protocols_unless_told_and_touches_are_counted
                               "0.14", "--no-other", "--thigh-contact-continues", "--record"])
     assert args.func(args) == 0
     assert (tmp_path / "eval_thigh_continues.md").exists() and not (tmp_path / "eval.md").exists()
+
+
+def test_disturbed_protocol_applies_the_named_disturbances_and_says_so(tmp_path, capsys):
+    import argparse
+
+    from ascento_bringup.actors import default_actor
+    from ascento_core.paths import models_dir
+    from ascento_train import evaluate
+    from ascento_train.config import load_train_config
+
+    # The shipped actor stays up for seconds, so the pushes (every 3 s) come.
+    actor = default_actor(models_dir() / "actors").folder
+    kwargs = dict(trials=6, heights=(0.14,), include_other=False, stair_modes=(True,), seed=3)
+    clean_trials, pushed_trials, noisy_trials = [], [], []
+    clean = run_protocol(actor, per_trial=clean_trials, **kwargs)
+    pushed = run_protocol(actor, per_trial=pushed_trials, disturbed=("pushes",), **kwargs)
+    noisy = run_protocol(actor, per_trial=noisy_trials, disturbed=("delay", "noise"), **kwargs)
+    assert clean["disturbances"] is None and clean["cells"][0]["disturbed"] == []
+    assert "pushes_per_trial" not in clean["cells"][0]
+    rz = load_train_config().randomization
+    assert pushed["disturbances"] == {"applied": ["pushes"],
+                                      "push_max_speed_m_s": rz.push_max_speed_m_s,
+                                      "push_interval_s": rz.push_interval_s}
+    assert pushed["cells"][0]["pushes_per_trial"] > 0.0
+    # Names come back in DISTURBANCES' order whatever order they were given in.
+    assert noisy["disturbances"]["applied"] == ["noise", "delay"]
+    assert noisy["disturbances"]["delay_probability"] == rz.delay_probability
+    # Same seed, same spawns: what differs is the disturbance.
+    path = {name: np.asarray(t[0][1]["path_length_m"])
+            for name, t in (("clean", clean_trials), ("pushed", pushed_trials),
+                            ("noisy", noisy_trials))}
+    assert not np.allclose(path["clean"], path["pushed"])
+    assert not np.allclose(path["clean"], path["noisy"])
+    assert "Disturbed (`--disturbed noise delay`" in markdown_table(noisy)
+    assert "Disturbed" not in markdown_table(clean)
+    # The command line: no names = all three, own files and record key, one variant at a time.
+    parser = argparse.ArgumentParser()
+    evaluate.add_parser(parser.add_subparsers())
+    export_random_actor(tmp_path)
+    args = parser.parse_args(["eval", "--policy", str(tmp_path), "--trials", "2", "--heights",
+                              "0.14", "--no-other", "--disturbed", "--record"])
+    assert args.func(args) == 0
+    written = json.loads((tmp_path / "eval_disturbed.json").read_text())
+    assert written["disturbances"]["applied"] == ["noise", "delay", "pushes"]
+    record = json.loads((tmp_path / "metadata.json").read_text())["evaluation"]["disturbed"]
+    assert record["disturbances"]["applied"] == ["noise", "delay", "pushes"]
+    args = parser.parse_args(["eval", "--policy", str(tmp_path), "--trials", "2", "--heights",
+                              "0.14", "--no-other", "--disturbed", "delay"])
+    assert args.func(args) == 0 and (tmp_path / "eval_disturbed_delay.md").exists()
+    capsys.readouterr()
+    args = parser.parse_args(["eval", "--policy", str(tmp_path), "--trials", "2",
+                              "--disturbed", "--thigh-contact-continues"])
+    assert args.func(args) == 2 and "one at a time" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        parser.parse_args(["eval", "--policy", str(tmp_path), "--disturbed", "wind"])

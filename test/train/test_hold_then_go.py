@@ -80,9 +80,14 @@ def test_eval_hold_first_runs_hold_plus_t_and_is_recorded_beside_the_paper_proto
         run_protocol(tmp_path, trials=4, heights=(0.14,), include_other=False, hold_first_s=-1.0)
     update_evaluation(tmp_path, {"cells": ["paper"], "trials": 4})
     update_evaluation(tmp_path, {"cells": ["hold"]}, key="hold_first")
+    # Every variant's record survives the protocol's own record being written again.
+    variants = ("spawn_yaw", "thigh_contact_continues", "disturbed", "disturbed_delay")
+    for key in variants:
+        update_evaluation(tmp_path, {"cells": [key]}, key=key)
     update_evaluation(tmp_path, {"cells": ["paper again"], "trials": 4})
     record = load_contract(tmp_path / "metadata.json").evaluation
     assert record["cells"] == ["paper again"] and record["hold_first"] == {"cells": ["hold"]}
+    assert all(record[key] == {"cells": [key]} for key in variants)
     json.dumps(record)
 
 
