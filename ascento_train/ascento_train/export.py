@@ -173,7 +173,6 @@ def load_exported(policy_dir: Path):
     return module, contract
 
 
-# Records kept beside the paper protocol's in metadata.json's evaluation (their key).
 # Record keys of the protocol's variants and probes (``ascento eval``'s ``key``), kept when
 # the protocol itself is recorded again; "disturbed" also names its subsets ("disturbed_delay").
 EXTRA_EVALUATIONS = ("hold_first", "turn_in_place", "spawn_yaw", "thigh_contact_continues",

@@ -74,6 +74,7 @@ def summarize(iteration: int, path: Path, result: dict) -> dict:
             "backed_off": (float(np.mean([c["backed_off_rate"] for c in steps]))
                            if steps and all("backed_off_rate" in c for c in steps) else None),
             "thigh_contact_ends_trial": result.get("thigh_contact_ends_trial"),
+            "disturbed": ((result.get("disturbances") or {}).get("applied") or []),
             "wall_s": round(sum(c["wall_s"] for c in result["cells"]), 1)}
 
 

@@ -94,6 +94,23 @@ def test_select_reads_under_legged_gyms_contact_rule_when_told_and_says_so(run_w
     assert "legged_gym's contact rule" in lines[-1] and "| backed off " in lines[0]
 
 
+def test_select_reads_under_training_disturbances_when_told_and_says_so(run_with_snapshots,
+                                                                       capsys):
+    from ascento_core.cli import main
+
+    args = ["select", "--run-dir", str(run_with_snapshots), "--trials", "2", "--heights",
+            "0.14", "--no-other", "--since", "3"]
+    assert main(args + ["--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["disturbed"] == [] and out["rows"][0]["disturbed"] == []
+    assert main(args + ["--json", "--disturbed", "delay"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    # What the evaluation itself applied, not only the command line's echo.
+    assert out["disturbed"] == ["delay"] and out["rows"][0]["disturbed"] == ["delay"]
+    assert main(args + ["--disturbed"]) == 0
+    assert "disturbances: noise delay pushes" in capsys.readouterr().out.splitlines()[-1]
+
+
 def test_select_reads_the_other_terrains_in_both_stair_modes_unless_told(run_with_snapshots,
                                                                          capsys):
     from ascento_core.cli import main
