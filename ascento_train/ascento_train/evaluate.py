@@ -215,7 +215,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             "spinning_rate": float((yaw_rate > SPINNING_YAW_RATE_RAD_S).mean()),
             "thigh_touched_rate": float(thigh_touched.mean()),
             "thigh_contact_ends_trial": bool(config.task.terminate_on_thigh_contact),
-            "disturbed": sorted(disturbed)}
+            "disturbed": [d for d in DISTURBANCES if d in set(disturbed)]}
     if "pushes" in disturbed:
         cell["pushes_per_trial"] = float(env.counters["pushes"]) / trials
     if hold_first_s > 0.0:
@@ -381,8 +381,9 @@ HEIGHT_COMMAND_BINS = 4
 def height_command_outcomes(success, thigh_touched, height_command_m, command_range_m,
                             bins: int = HEIGHT_COMMAND_BINS) -> dict:
     """A step cell's success and thigh-touch rates per equal bin of the trials' height command
-    (m, over ``command_range_m``; the last bin includes its upper edge). Why: at 26 cm the
-    thigh's lower end sits near the step's edge at the default height, so whether the body
+    (m, over ``command_range_m``; the last bin includes its upper edge). Why: in the model's
+    home pose (base 0.463 m up) the knee sits 0.28 m up and 0.12 m ahead of the hip, level
+    with a 26 cm step's edge, and most 26 cm trials end on a thigh touch; whether the body
     height an operator commands decides the climb is a deployment question. Rates of an empty
     bin are None."""
     success = np.asarray(success, dtype=bool)
@@ -467,8 +468,12 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
     training's disturbances the actor meets (names of ``ascento_train.config.DISTURBANCES``:
     uniform observation noise, the one-step delay, pushes; ``config.randomization``'s values),
     the conditions a real robot adds to the sim's."""
-    disturbed = tuple(d for d in DISTURBANCES if d in set(disturbed))
     from ascento_train.export import load_exported
+
+    unknown = sorted(set(disturbed) - set(DISTURBANCES))
+    if unknown:
+        raise ValueError(f"--disturbed: unknown {unknown} (known: {', '.join(DISTURBANCES)})")
+    disturbed = tuple(d for d in DISTURBANCES if d in set(disturbed))
 
     if not hold_first_s >= 0.0:
         raise ValueError(f"--hold-first-s must be >= 0 s, got {hold_first_s}")

@@ -418,6 +418,9 @@ def test_disturbed_protocol_applies_the_named_disturbances_and_says_so(tmp_path,
     assert not np.allclose(path["clean"], path["noisy"])
     assert "Disturbed (`--disturbed noise delay`" in markdown_table(noisy)
     assert "Disturbed" not in markdown_table(clean)
+    assert noisy["cells"][0]["disturbed"] == ["noise", "delay"]
+    with pytest.raises(ValueError, match="wind"):
+        run_protocol(actor, disturbed=("wind",), **kwargs)
     # The command line: no names = all three, own files and record key, one variant at a time.
     parser = argparse.ArgumentParser()
     evaluate.add_parser(parser.add_subparsers())
