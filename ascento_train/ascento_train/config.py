@@ -240,6 +240,10 @@ class RandomizationConfig:
     pd_gain_range: list[float] = field([0.9, 1.1], "scales leg kp/kv", _positive_range_pair)
     observation_noise_level: float = field(1.0, "multiplies the contract's uniform noise "
                                            "amplitudes (actor only)", non_negative)
+    undisturbed_episode_fraction: float = field(
+        0.0, "beyond the paper: this share of the training episodes runs without the "
+        "observation noise, the delay and the pushes, the clean condition the protocol "
+        "measures (drawn per episode; 0 = every episode disturbed, the paper)", in_range(0, 1))
 
 
 @dataclass

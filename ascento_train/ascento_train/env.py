@@ -256,6 +256,9 @@ class AscentoStairEnv:
         self.prev_joint_vel = np.zeros((n, 6))
         self.step_count = np.zeros(n, dtype=np.int64)
         self.push_timer_s = np.zeros(n)
+        # randomization.undisturbed_episode_fraction: this episode runs without noise, delay
+        # and pushes.
+        self.undisturbed = np.zeros(n, dtype=bool)
         self.wheel_force_history = np.zeros((n, CONTACT_WINDOW_STEPS, 6))
         self.wheel_air_time_s = np.zeros((n, 2))
         self.friction = np.ones(n)
@@ -292,6 +295,10 @@ class AscentoStairEnv:
                                rng.uniform(*rz.motor_strength_range, size=k),
                                rng.uniform(*rz.pd_gain_range, size=k))
         spawn_xy, spawn_yaw, goal_xy, goal_yaw = self._sample_spawn_and_goal(tile_ids)
+        # Drawn only when asked for, so that the random stream (and every recorded
+        # evaluation) of a config without it stays as it was.
+        if self.training and rz.undisturbed_episode_fraction > 0.0:
+            self.undisturbed[env_ids] = rng.random(k) < rz.undisturbed_episode_fraction
         hold = rng.random(k) < cfg.task.hold_position_fraction
         goal_xy[hold] = spawn_xy[hold]
         goal_yaw[hold] = wrap_angle(spawn_yaw[hold] + self._hold_heading_offsets(int(hold.sum())))
@@ -664,6 +671,9 @@ class AscentoStairEnv:
         if ids.size == 0:
             return
         self.push_timer_s[ids] = rz.push_interval_s
+        ids = ids[~self.undisturbed[ids]]
+        if ids.size == 0:
+            return
         magnitude = self.rng.uniform(0.0, rz.push_max_speed_m_s, size=ids.size)
         angle = self.rng.uniform(-np.pi, np.pi, size=ids.size)
         qvel = self.physics.qvel[ids].copy()
@@ -689,9 +699,12 @@ class AscentoStairEnv:
         clean = build_actor_observation(inputs)
         if self.noise_level > 0.0:
             noisy = build_actor_observation(inputs, rng=self.rng, noise_level=self.noise_level)
+            if self.undisturbed.any():
+                noisy = np.where(self.undisturbed[:, None], clean, noisy)
         else:
             noisy = clean
-        actor = self.delay.apply(noisy, fresh)
+        # An undisturbed episode's observation is never delayed: treated as fresh.
+        actor = self.delay.apply(noisy, fresh | self.undisturbed)
         if self.cfg.ablation.no_privileged or not self.compute_critic:
             critic = clean
         else:

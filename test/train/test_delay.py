@@ -61,3 +61,44 @@ def test_env_disturbances_default_to_training_and_can_be_chosen_one_by_one():
         assert env.counters["pushes"] - before == pushed
     with pytest.raises(ValueError, match="wind"):
         AscentoStairEnv(config, training=False, disturbances=("wind",))
+
+
+def test_an_undisturbed_share_of_training_episodes_sees_the_clean_observation_and_no_pushes():
+    import pytest
+
+    from ascento_core.config import ConfigError
+    from ascento_core.observation import observation_size
+    from ascento_train.env import AscentoStairEnv
+    from conftest import small_config
+
+    import torch
+
+    n_actor = observation_size()
+
+    def run(fraction, num_envs=8, steps=5):
+        env = AscentoStairEnv(small_config(
+            ppo={"num_envs": num_envs},
+            randomization={"delay_probability": 0.5, "observation_noise_level": 1.0,
+                           "undisturbed_episode_fraction": fraction}))
+        env.reset()
+        same = np.ones(num_envs, dtype=bool)
+        for _ in range(steps):
+            obs, *_ = env.step(torch.zeros(num_envs, 6))
+            # The critic's first terms are the actor's, noise-free and never delayed.
+            same &= np.isclose(obs["policy"].numpy(),
+                               obs["critic"].numpy()[:, :n_actor], atol=1e-6).all(axis=1)
+        env.push_timer_s[:] = 0.0
+        before = env.counters["pushes"]
+        env._apply_pushes()
+        return env, same, env.counters["pushes"] - before
+
+    env, same, pushes = run(1.0)
+    assert env.undisturbed.all() and same.all() and pushes == 0
+    env, same, pushes = run(0.0)
+    assert not env.undisturbed.any() and not same.any() and pushes == 8
+    env, same, pushes = run(0.5, num_envs=64, steps=3)
+    assert 16 <= env.undisturbed.sum() <= 48
+    # Exactly the undisturbed episodes see the clean observation, and only they go unpushed.
+    assert (same == env.undisturbed).all() and pushes == int((~env.undisturbed).sum())
+    with pytest.raises(ConfigError, match="undisturbed_episode_fraction"):
+        small_config(randomization={"undisturbed_episode_fraction": 1.5})
