@@ -73,8 +73,8 @@ def test_select_evaluates_each_snapshot_and_exports_the_best(run_with_snapshots,
     assert contract.training["iterations"] == out["best"]["iteration"]
 
 
-def test_select_reads_under_legged_gyms_contact_rule_when_told_and_says_so(run_with_snapshots,
-                                                                          capsys):
+def test_select_reads_under_another_contact_rule_or_disturbed_when_told_and_says_so(
+        run_with_snapshots, capsys):
     from ascento_core.cli import main
 
     args = ["select", "--run-dir", str(run_with_snapshots), "--trials", "2", "--heights",
@@ -83,6 +83,7 @@ def test_select_reads_under_legged_gyms_contact_rule_when_told_and_says_so(run_w
     out = json.loads(capsys.readouterr().out)
     assert out["thigh_contact_ends_trial"] is True
     assert [r["thigh_contact_ends_trial"] for r in out["rows"]] == [True]
+    assert out["disturbed"] == [] and out["rows"][0]["disturbed"] == []
     assert 0.0 <= out["rows"][0]["backed_off"] <= 1.0
     assert main(args + ["--json", "--thigh-contact-continues"]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -92,17 +93,6 @@ def test_select_reads_under_legged_gyms_contact_rule_when_told_and_says_so(run_w
     assert main(args + ["--thigh-contact-continues"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert "legged_gym's contact rule" in lines[-1] and "| backed off " in lines[0]
-
-
-def test_select_reads_under_training_disturbances_when_told_and_says_so(run_with_snapshots,
-                                                                       capsys):
-    from ascento_core.cli import main
-
-    args = ["select", "--run-dir", str(run_with_snapshots), "--trials", "2", "--heights",
-            "0.14", "--no-other", "--since", "3"]
-    assert main(args + ["--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    assert out["disturbed"] == [] and out["rows"][0]["disturbed"] == []
     assert main(args + ["--json", "--disturbed", "delay"]) == 0
     out = json.loads(capsys.readouterr().out)
     # What the evaluation itself applied, not only the command line's echo.
