@@ -1,4 +1,5 @@
-# A quarter of the training episodes undisturbed (2026-12-23, not yet run).
+# A quarter of the training episodes undisturbed (2026-12-23; runs/a54, 252 iterations: the
+# clean reads still troughed, docs/training.md "runs/a53").
 # Why: runs/a53's run-up troughs are mostly the clean condition's: the same snapshots back off
 # in 27-55 % of the protocol's step trials (no noise, no delay, no pushes) against 14-21 % under
 # training's disturbances (`./run eval --disturbed`), and the clean means swing by 30 points
