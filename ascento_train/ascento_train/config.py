@@ -224,6 +224,14 @@ class RewardConfig:
 DISTURBANCES = ("noise", "delay", "pushes")
 
 
+def ordered_disturbances(names) -> tuple[str, ...]:
+    """``names`` as a tuple in ``DISTURBANCES``' order; an unknown name is refused."""
+    unknown = sorted(set(names) - set(DISTURBANCES))
+    if unknown:
+        raise ValueError(f"disturbances: unknown {unknown} (known: {', '.join(DISTURBANCES)})")
+    return tuple(d for d in DISTURBANCES if d in set(names))
+
+
 @dataclass
 class RandomizationConfig:
     friction_range: list[float] = field([0.4, 1.0], "terrain and wheel sliding friction, uniform",

@@ -22,7 +22,7 @@ from ascento_core.robot import load_robot
 from ascento_core.terrain import support_height_m
 
 from ascento_train import rewards as R
-from ascento_train.config import DISTURBANCES, TrainConfig
+from ascento_train.config import DISTURBANCES, TrainConfig, ordered_disturbances
 from ascento_train.curriculum import Curriculum
 from ascento_train.physics import MujocoRolloutBackend, PhysicsBackend, sensor_layout
 from ascento_train.tiles import TileGrid
@@ -205,10 +205,7 @@ class AscentoStairEnv:
         self.ctrl_high = model0.actuator_ctrlrange[:, 1].copy()
         if disturbances is None:
             disturbances = DISTURBANCES if training else ()
-        unknown = set(disturbances) - set(DISTURBANCES)
-        if unknown:
-            raise ValueError(f"disturbances: unknown {sorted(unknown)} (known: {DISTURBANCES})")
-        self.disturbances = frozenset(disturbances)
+        self.disturbances = frozenset(ordered_disturbances(disturbances))
         self.delay = DelayRandomizer(
             config.randomization.delay_probability if "delay" in self.disturbances else 0.0,
             self.rng)

@@ -28,7 +28,7 @@ import torch
 from ascento_core.contract import ContractError
 from ascento_core.math3d import wrap_angle, yaw_from_quat
 from ascento_core.terrain import make_terrain
-from ascento_train.config import DISTURBANCES
+from ascento_train.config import DISTURBANCES, ordered_disturbances
 
 STEP_HEIGHTS_M = (0.14, 0.18, 0.22, 0.26, 0.30)
 PAPER_ASCENTO = {  # Table "Simulation Results for Step Climbing", Ascento rows, %
@@ -215,7 +215,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             "spinning_rate": float((yaw_rate > SPINNING_YAW_RATE_RAD_S).mean()),
             "thigh_touched_rate": float(thigh_touched.mean()),
             "thigh_contact_ends_trial": bool(config.task.terminate_on_thigh_contact),
-            "disturbed": [d for d in DISTURBANCES if d in set(disturbed)]}
+            "disturbed": list(ordered_disturbances(disturbed))}
     if "pushes" in disturbed:
         cell["pushes_per_trial"] = float(env.counters["pushes"]) / trials
     if hold_first_s > 0.0:
@@ -470,10 +470,7 @@ def run_protocol(policy_dir: Path, trials: int = 2000, seed: int = 12345,
     the conditions a real robot adds to the sim's."""
     from ascento_train.export import load_exported
 
-    unknown = sorted(set(disturbed) - set(DISTURBANCES))
-    if unknown:
-        raise ValueError(f"--disturbed: unknown {unknown} (known: {', '.join(DISTURBANCES)})")
-    disturbed = tuple(d for d in DISTURBANCES if d in set(disturbed))
+    disturbed = ordered_disturbances(disturbed)
 
     if not hold_first_s >= 0.0:
         raise ValueError(f"--hold-first-s must be >= 0 s, got {hold_first_s}")
@@ -1048,7 +1045,7 @@ def disturbed_names(given) -> tuple:
     """``--disturbed``'s names: none given = all; None = the option was not given."""
     if given is None:
         return ()
-    return tuple(d for d in DISTURBANCES if d in set(given)) if given else DISTURBANCES
+    return ordered_disturbances(given) if given else DISTURBANCES
 
 
 def disturbed_stem_and_key(given) -> tuple[str, str]:

@@ -158,6 +158,7 @@ def format_row(row: dict) -> str:
 def run(args) -> int:
     from ascento_train.evaluate import disturbed_names
 
+    disturbed = disturbed_names(args.disturbed)
     from ascento_train.export import export_checkpoint
 
     if args.average < 1:
@@ -187,7 +188,7 @@ def run(args) -> int:
                                    args.hold_keeps_stair_mode, args.spawn_yaw_rad,
                                    False if args.thigh_contact_continues else None,
                                    other_stair_mode_off=not args.other_stair_mode_on_only,
-                                   disturbed=disturbed_names(args.disturbed))
+                                   disturbed=disturbed)
         rows.append(summarize(iteration, path, result))
         if result.get("stair_mode_note") and not args.json:
             print(f"[select] iteration {iteration}: {result['stair_mode_note']}",
@@ -205,7 +206,7 @@ def run(args) -> int:
            "hold_first_s": args.hold_first_s, "hold_keeps_stair_mode": args.hold_keeps_stair_mode,
            "spawn_yaw_rad": args.spawn_yaw_rad,
            "thigh_contact_ends_trial": thigh_contact_ends_trial,
-           "disturbed": list(disturbed_names(args.disturbed)),
+           "disturbed": list(disturbed),
            "heights_m": list(heights), "min_other": args.min_other,
            "other_stair_mode_off": not (args.no_other or args.other_stair_mode_on_only),
            "max_spinning": args.max_spinning, "average": args.average, "rows": rows, "best": best,
@@ -220,7 +221,7 @@ def run(args) -> int:
               + (f", exported to {args.export_best}" if args.export_best else "")
               + ("" if thigh_contact_ends_trial
                  else " (legged_gym's contact rule: --thigh-contact-continues)")
-              + (f" (with training's disturbances: {' '.join(disturbed_names(args.disturbed))})"
+              + (f" (with training's disturbances: {' '.join(disturbed)})"
                  if args.disturbed is not None else ""))
     return 0 if best is not None else 1
 

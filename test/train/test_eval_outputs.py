@@ -9,7 +9,8 @@ from ascento_core.robot import load_robot
 from ascento_train.env import TERMINATION_CAUSES
 from ascento_train.curve import COLORS, render_lines, write_learning_curve
 from ascento_train.evaluate import (approach_outcomes, goal_direction_outcomes,
-                                     height_command_outcomes, markdown_table, near_miss_outcomes, rates_by_kind, run_protocol,
+                                     height_command_outcomes, markdown_table, near_miss_outcomes,
+                                     rates_by_kind, run_protocol,
                                      step_outcomes, write_outputs, write_per_trial_csv)
 from ascento_train.export import export_random_actor
 
