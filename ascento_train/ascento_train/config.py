@@ -226,10 +226,11 @@ DISTURBANCES = ("noise", "delay", "pushes")
 
 def ordered_disturbances(names) -> tuple[str, ...]:
     """``names`` as a tuple in ``DISTURBANCES``' order; an unknown name is refused."""
-    unknown = sorted(set(names) - set(DISTURBANCES))
+    given = set(names)
+    unknown = sorted(given - set(DISTURBANCES))
     if unknown:
         raise ValueError(f"disturbances: unknown {unknown} (known: {', '.join(DISTURBANCES)})")
-    return tuple(d for d in DISTURBANCES if d in set(names))
+    return tuple(d for d in DISTURBANCES if d in given)
 
 
 @dataclass

@@ -157,10 +157,9 @@ def format_row(row: dict) -> str:
 
 def run(args) -> int:
     from ascento_train.evaluate import disturbed_names
-
-    disturbed = disturbed_names(args.disturbed)
     from ascento_train.export import export_checkpoint
 
+    disturbed = disturbed_names(args.disturbed)
     if args.average < 1:
         print(f"ascento select: --average {args.average}: must be at least 1", file=sys.stderr)
         return 2
