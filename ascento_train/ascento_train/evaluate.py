@@ -405,14 +405,25 @@ def step_outcomes(success, fell, max_advance_m, max_rise_m, last_rise_m, height_
     """Shares of a step cell's trials: the base came within 0.25 m of the riser; it ended on
     top (last base height >= 70 % of the step above its start) without success (on top, off
     the goal); it did not get up, did not fall and its base had risen by more than a third of
-    the step at some point (tried: one wheel up and the other not, or up and back down); and the
-    median of the highest rise of the base, m."""
+    the step at some point (tried: one wheel up and the other not, or up and back down); it did
+    not get up, did not fall and its base never rose by more than a third of the step (did not
+    try), and the part of those that never came within 0.25 m of the riser; and the median of
+    the highest rise of the base, m.
+
+    Why "did not try": the dips of a run's step reads that are not the run-up mode (runs/a60's
+    snapshot 19400: 22 cm 63.8 % against 19600's 79.7 %, 600 trials) are trials that reach
+    the riser, drive to and fro before it without lifting and run out of the 6 s (21.3 % of
+    19400's trials, 7.2 % of 19600's)."""
     on_top = last_rise_m >= ON_TOP_FRACTION * height_m
+    reached = max_advance_m >= -0.25
     failed_standing = ~success & ~fell
-    return {"reached_riser_rate": float((max_advance_m >= -0.25).mean()),
+    not_tried = failed_standing & ~on_top & (max_rise_m <= height_m / 3)
+    return {"reached_riser_rate": float(reached.mean()),
             "on_top_off_goal_rate": float((failed_standing & on_top).mean()),
             "tried_not_up_rate": float((failed_standing & ~on_top
                                         & (max_rise_m > height_m / 3)).mean()),
+            "not_tried_rate": float(not_tried.mean()),
+            "not_tried_short_of_riser_rate": float((not_tried & ~reached).mean()),
             "max_base_rise_m_p50": float(np.median(max_rise_m))}
 
 
@@ -713,15 +724,16 @@ def markdown_table(result: dict, name: str = "") -> str:
     if outcome_cells:
         lines += ["", "Where the step trials end (% of trials; `ascento_train.evaluate.step_outcomes`):", "",
                   "| step | stair mode | success | fell | on top, off the goal | tried, not up (one "
-                  "wheel up at most) | reached the riser | highest base rise p50 (cm) | backed off "
-                  "> 30 cm (their success) | success, near / far spawn |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
+                  "wheel up at most) | did not try (of them short of the riser) | reached the "
+                  "riser | highest base rise p50 (cm) | backed off > 30 cm (their success) | "
+                  "success, near / far spawn |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
         for c in outcome_cells:
             lines.append(
                 f"| {round(c['height_m'] * 100)} cm | {'on' if c['stair_mode'] else 'off'} | "
                 f"{100 * c['success_rate']:.1f} | {100 * c['fall_rate']:.1f} | "
                 f"{100 * c['on_top_off_goal_rate']:.1f} | {100 * c['tried_not_up_rate']:.1f} | "
-                f"{100 * c['reached_riser_rate']:.1f} | {100 * c['max_base_rise_m_p50']:.1f} | "
+                f"{_not_tried(c)} | {100 * c['reached_riser_rate']:.1f} | {100 * c['max_base_rise_m_p50']:.1f} | "
                 f"{approach_columns(c)} |")
     command_cells = [c for c in outcome_cells if c.get("by_height_command")]
     if command_cells:
@@ -861,6 +873,14 @@ def write_per_trial_csv(path: Path, per_trial: list) -> int:
                                  int(cell["stair_mode"]), i] + values)
                 rows += 1
     return rows
+
+
+def _not_tried(cell: dict) -> str:
+    # Results recorded before the split (eval.json of v23 and older) have no such key.
+    if "not_tried_rate" not in cell:
+        return "-"
+    return (f"{100 * cell['not_tried_rate']:.1f} "
+            f"({100 * cell['not_tried_short_of_riser_rate']:.1f})")
 
 
 def approach_columns(cell: dict) -> str:

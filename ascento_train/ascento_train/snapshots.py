@@ -73,6 +73,11 @@ def summarize(iteration: int, path: Path, result: dict) -> dict:
             # heights: high in the troughs of a run's steps (docs/training.md, "runs/a45").
             "backed_off": (float(np.mean([c["backed_off_rate"] for c in steps]))
                            if steps and all("backed_off_rate" in c for c in steps) else None),
+            # Share of the step trials that stood below the top without ever lifting a third
+            # of the step, mean over the heights: the dips that are not the run-up mode
+            # (docs/training.md, "runs/a61").
+            "not_tried": (float(np.mean([c["not_tried_rate"] for c in steps]))
+                          if steps and all("not_tried_rate" in c for c in steps) else None),
             "thigh_contact_ends_trial": result.get("thigh_contact_ends_trial"),
             "disturbed": ((result.get("disturbances") or {}).get("applied") or []),
             "wall_s": round(sum(c["wall_s"] for c in result["cells"]), 1)}
@@ -148,6 +153,8 @@ def format_row(row: dict) -> str:
     spin = "" if row.get("spinning") is None else f" | spinning {100 * row['spinning']:5.1f}%"
     backed = "" if row.get("backed_off") is None else \
         f" | backed off {100 * row['backed_off']:5.1f}%"
+    if row.get("not_tried") is not None:
+        backed += f" | not tried {100 * row['not_tried']:5.1f}%"
     sources = row.get("averaged_from")
     label = f"it {row['iteration']:6d}" if not sources else \
         f"it {row['iteration']:6d} (mean of {len(sources)}: {sources[0]}-{sources[-1]})"

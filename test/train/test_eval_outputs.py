@@ -35,6 +35,11 @@ def test_protocol_cells_and_outputs(tmp_path):
     assert "| 14 cm | on |" in table and "tried, not up (one wheel up at most)" in table
     assert all(0.0 <= c["backed_off_rate"] <= 1.0 and c["spawn_split_m"] == 0.65 for c in cells)
     assert "backed off > 30 cm (their success)" in table
+    assert "did not try (of them short of the riser)" in table
+    for c in cells:
+        assert 0.0 <= c["not_tried_short_of_riser_rate"] <= c["not_tried_rate"] <= 1.0
+        assert (c["success_rate"] + c["fall_rate"] + c["on_top_off_goal_rate"]
+                + c["tried_not_up_rate"] + c["not_tried_rate"]) == pytest.approx(1.0)
     for c in cells:
         bins = c["by_height_command"]
         low_m, high_m = load_robot().height_command_range_m
@@ -144,16 +149,26 @@ def test_an_actor_trained_without_privileged_critic_gets_the_papers_ablation_row
 
 def test_step_outcomes_classify_hand_built_trials():
     h = 0.14
-    success = np.array([True, False, False, False, False])
-    fell = np.array([False, True, False, False, False])
-    advance = np.array([0.5, 0.0, 0.3, 0.1, -0.6])  # trial 4 never came near the riser
-    max_rise = np.array([0.15, 0.05, 0.14, 0.08, 0.0])
-    last_rise = np.array([0.14, 0.0, 0.12, 0.0, 0.0])  # trial 2 on top, trial 3 came back down
+    success = np.array([True, False, False, False, False, False, False, False])
+    fell = np.array([False, True, False, False, False, False, False, False])
+    # Trial 4 never came near the riser; trial 5 stood at it; trial 6 rose exactly h / 3.
+    advance = np.array([0.5, 0.0, 0.3, 0.1, -0.6, -0.1, 0.0, -0.3])
+    max_rise = np.array([0.15, 0.05, 0.14, 0.08, 0.0, 0.03, h / 3, 0.01])
+    # Trial 2 on top, trial 3 came back down.
+    last_rise = np.array([0.14, 0.0, 0.12, 0.0, 0.0, 0.02, 0.0, 0.0])
     got = step_outcomes(success, fell, advance, max_rise, last_rise, h)
-    assert got["reached_riser_rate"] == 0.8
-    assert got["on_top_off_goal_rate"] == 0.2  # trial 2
-    assert got["tried_not_up_rate"] == 0.2  # trial 3: rose 8 cm > h / 3, ended low
-    assert got["max_base_rise_m_p50"] == 0.08
+    assert got["reached_riser_rate"] == 6 / 8
+    assert got["on_top_off_goal_rate"] == 1 / 8  # trial 2
+    assert got["tried_not_up_rate"] == 1 / 8  # trial 3: rose 8 cm > h / 3, ended low
+    # Trials 4-7: standing, below the top, never more than a third up (the fall, trial 1, is
+    # not one of them); 4 and 7 were never within 0.25 m of the riser.
+    assert got["not_tried_rate"] == 4 / 8
+    assert got["not_tried_short_of_riser_rate"] == 2 / 8
+    assert got["max_base_rise_m_p50"] == pytest.approx((h / 3 + 0.05) / 2)  # 4th and 5th of 8
+    # The shares of a step cell's trials add up: success, fell, on top, tried, not tried.
+    parts = (success.mean() + fell.mean() + got["on_top_off_goal_rate"]
+             + got["tried_not_up_rate"] + got["not_tried_rate"])
+    assert parts == pytest.approx(1.0)
 
 
 def test_other_terrains_rates_by_kind_and_their_table():

@@ -85,6 +85,7 @@ def test_select_reads_under_another_contact_rule_or_disturbed_when_told_and_says
     assert [r["thigh_contact_ends_trial"] for r in out["rows"]] == [True]
     assert out["disturbed"] == [] and out["rows"][0]["disturbed"] == []
     assert 0.0 <= out["rows"][0]["backed_off"] <= 1.0
+    assert 0.0 <= out["rows"][0]["not_tried"] <= 1.0
     assert main(args + ["--json", "--thigh-contact-continues"]) == 0
     out = json.loads(capsys.readouterr().out)
     # The rule reached the evaluation itself, not only the summary.
@@ -93,6 +94,7 @@ def test_select_reads_under_another_contact_rule_or_disturbed_when_told_and_says
     assert main(args + ["--thigh-contact-continues"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert "legged_gym's contact rule" in lines[-1] and "| backed off " in lines[0]
+    assert "| not tried " in lines[0]
     assert main(args + ["--json", "--disturbed", "delay"]) == 0
     out = json.loads(capsys.readouterr().out)
     # What the evaluation itself applied, not only the command line's echo.
