@@ -160,6 +160,10 @@ class RewardConfig:
                                       "= the paper's one switch for all columns)")
     stall: float = field(1.0, "#3 r_stall coefficient (paper 1.0)")
     stall_speed_m_s: float = field(0.1, "#3 stall below this speed", positive)
+    stall_on_progress: bool = field(False, "#3 measures the speed toward the goal (v . g/|g|) "
+                                    "instead of |v| on stairs tiles: driving to and fro before "
+                                    "a riser at 0.2 m/s stalls by this measure (beyond the "
+                                    "paper, whose #3 is |v|; off = the paper's)")
     near_goal_m: float = field(0.5, "#3 and #4 apply beyond this distance to the goal", positive)
     face_goal: float = field(0.1, "#4 r_face_goal coefficient (paper 0.1)")
     # Shaping (legged_gym style), per second, negative = penalty

@@ -546,7 +546,8 @@ class AscentoStairEnv:
             "pos_bias": (np.where(self.pos_bias_switch.active_envs(self.curriculum.columns),
                                   R.pos_bias(v_xy, to_goal, rc.pos_bias, dt), 0.0)
                          if self.pos_bias_switch.active else np.zeros(self.num_envs)),
-            "stall": R.stall(speed, distance, rc.stall_speed_m_s, rc.near_goal_m, rc.stall, dt),
+            "stall": R.stall(self._stall_speed(speed, v_xy, to_goal, distance), distance,
+                             rc.stall_speed_m_s, rc.near_goal_m, rc.stall, dt),
             "face_goal": R.face_goal(s["bearing_error"], distance, rc.near_goal_m, rc.face_goal,
                                      dt),
             "upright": R.squared_norm(projected_gravity(s["quat"])[:, :2], rc.upright, dt),
@@ -607,6 +608,16 @@ class AscentoStairEnv:
             self.episode_sums[name] += value
         s["distance"] = distance
         return sum(terms.values()), terms
+
+    def _stall_speed(self, speed, v_xy, to_goal, distance) -> np.ndarray:
+        """The speed #3 compares with its threshold: |v|, or on stairs tiles with
+        ``rewards.stall_on_progress`` the speed toward the goal. Why: the dips of a fine-tune's
+        step reads are trials that reach the riser and drive to and fro before it at ~0.2 m/s
+        until the 6 s run out (docs/training.md, runs/a60), fast enough by |v| never to pay #3."""
+        if not self.cfg.rewards.stall_on_progress:
+            return speed
+        toward = R.speed_toward_goal(v_xy, to_goal, distance)
+        return np.where(self.tiles.stairs[self.tile_ids], toward, speed)
 
     def _terminations(self, s: dict) -> np.ndarray:
         """Which envs fell; ``self.termination_cause`` gets each one's cause (TERMINATION_CAUSES

@@ -45,6 +45,15 @@ def stall(speed_m_s, distance_m, stall_speed_m_s, near_goal_m, coeff, dt):
     return np.where(stalled, -coeff * dt, 0.0)
 
 
+def speed_toward_goal(base_velocity_xy, to_goal_xy, distance_m):
+    """The base's speed component toward the goal, v . g/|g| (m/s; negative when driving away),
+    0 where the goal is reached (|g| = 0). For #3 with ``rewards.stall_on_progress``: a robot
+    that drives to and fro before a riser is fast by |v| and slow by this."""
+    distance = np.asarray(distance_m, dtype=np.float64)
+    dot = np.sum(np.asarray(base_velocity_xy) * np.asarray(to_goal_xy), axis=-1)
+    return np.where(distance > 0.0, dot / np.where(distance > 0.0, distance, 1.0), 0.0)
+
+
 def face_goal(heading_to_goal_error_rad, distance_m, near_goal_m, coeff, dt):
     """#4: -|theta - theta_goal| while farther than ``near_goal``; theta_goal = bearing of the goal."""
     return np.where(distance_m > near_goal_m, -coeff * dt * np.abs(heading_to_goal_error_rad), 0.0)

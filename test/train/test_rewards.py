@@ -456,3 +456,66 @@ def test_env_pays_retreat_on_stairs_tiles_only_and_only_when_configured():
     default = AscentoStairEnv(small_config())
     default.step(torch.zeros(default.num_envs, 6))
     assert "retreat" not in default.episode_sums
+
+
+def test_speed_toward_goal_and_stall_on_it_by_hand():
+    # Goal along +x. Forward at 0.2 m/s; back at 0.2 (the to and fro before a riser); sideways
+    # at 0.3; forward at 45 deg, 0.2 m/s in all; at the goal (no direction).
+    v = np.array([[0.2, 0.0], [-0.2, 0.0], [0.0, 0.3], [0.2 / np.sqrt(2), 0.2 / np.sqrt(2)],
+                  [0.5, 0.0]])
+    to_goal = np.array([[2.0, 0.0]] * 4 + [[0.0, 0.0]])
+    distance = np.array([2.0, 2.0, 2.0, 2.0, 0.0])
+    toward = R.speed_toward_goal(v, to_goal, distance)
+    np.testing.assert_allclose(toward, [0.2, -0.2, 0.0, 0.2 / np.sqrt(2), 0.0], atol=1e-15)
+    # #3 on it: every case but the straight 0.2 m/s and the 45 deg one stalls (the last is
+    # within near_goal); by |v| none of them would.
+    np.testing.assert_allclose(R.stall(toward, distance, 0.1, 0.5, 1.0, DT),
+                               [0.0, -DT, -DT, 0.0, 0.0])
+    np.testing.assert_allclose(R.stall(np.linalg.norm(v, axis=1), distance, 0.1, 0.5, 1.0, DT),
+                               0.0)
+
+
+def test_env_stalls_on_progress_on_stairs_tiles_only_and_only_when_configured():
+    import torch
+
+    from ascento_core.paths import config_file
+    from ascento_train.config import load_train_config
+    from ascento_train.env import AscentoStairEnv
+
+    from conftest import small_config
+
+    assert load_train_config().rewards.stall_on_progress is False
+    assert load_train_config(overlays=[config_file("ascento_train", "stall_on_progress.yaml")]
+                             ).rewards.stall_on_progress is True
+    paid = {}
+    for on in (False, True):
+        env = AscentoStairEnv(small_config(rewards={"stall_on_progress": on},
+                                           randomization={"push_max_speed_m_s": 0.0}), seed=3)
+        env.reset()
+        ids = np.arange(env.num_envs)
+        to_goal = env.goal_xy - env.physics.qpos[:, :2]
+        across = np.stack([-to_goal[:, 1], to_goal[:, 0]], axis=1)
+        qvel = env.physics.qvel.copy()
+        qvel[:, :2] = 0.6 * across / np.linalg.norm(across, axis=1, keepdims=True)  # sideways
+        env.physics.set_state(ids, env.physics.qpos.copy(), qvel)
+        env.episode_sums = {}
+        env.step(torch.zeros(env.num_envs, 6))
+        v_xy = env.physics.qvel[:, :2]
+        to_goal = env.goal_xy - env.physics.qpos[:, :2]
+        distance = np.linalg.norm(to_goal, axis=1)
+        on_stairs = env.tiles.stairs[env.tile_ids]
+        measured = np.where(on_stairs & on, R.speed_toward_goal(v_xy, to_goal, distance),
+                            np.linalg.norm(v_xy, axis=1))
+        np.testing.assert_allclose(env.episode_sums["stall"],
+                                   R.stall(measured, distance, env.cfg.rewards.stall_speed_m_s,
+                                           env.cfg.rewards.near_goal_m, env.cfg.rewards.stall,
+                                           env.dt), atol=1e-12)
+        paid[on] = env.episode_sums["stall"].copy()
+        far = distance > env.cfg.rewards.near_goal_m
+        fast = np.linalg.norm(v_xy, axis=1) > env.cfg.rewards.stall_speed_m_s
+        sideways = np.abs(R.speed_toward_goal(v_xy, to_goal, distance)) < 0.1
+        stairs_case = on_stairs & far & fast & sideways
+        assert stairs_case.any() and (~on_stairs & far & fast).any()
+    # Sideways and fast on a stairs tile: a stall by progress, not by |v|; elsewhere the same.
+    assert np.all(paid[True][stairs_case] < 0.0) and np.all(paid[False][stairs_case] == 0.0)
+    np.testing.assert_array_equal(paid[True][~on_stairs], paid[False][~on_stairs])
