@@ -446,6 +446,11 @@ def evaluation_config(contract, low_base_support_reach_m: float | None = None,
                                               if thigh_contact_ends_trial is None
                                               else bool(thigh_contact_ends_trial))
     config.task.success_radius_m = protocol.success_radius_m
+    # Threads are this host's, not the training run's (config/side_by_side.yaml trains on one
+    # core each): they change the wall time of a cell, never its results.
+    config.sim.physics_threads = current.sim.physics_threads
+    config.run.torch_threads = current.run.torch_threads
+    config.run.learn_torch_threads = current.run.learn_torch_threads
     # Deployment conditions: the actor decodes with the contract's scales; the ablation switch
     # "no bool" is replaced by the cell's stair mode.
     config.actions.leg_scale_rad = next(a["scale"] for a in contract.actions if a["kind"] == "position")

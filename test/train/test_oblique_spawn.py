@@ -115,3 +115,22 @@ def test_eval_command_writes_and_records_the_turned_spawn_apart_from_the_protoco
     both = parser.parse_args(["eval", "--policy", str(tmp_path), "--spawn-yaw-rad", "0.5",
                               "--hold-first-s", "1"])
     assert both.func(both) == 2 and "one at a time" in capsys.readouterr().err
+
+
+def test_the_protocol_runs_on_this_hosts_threads_whatever_the_run_trained_on(tmp_path):
+    from types import SimpleNamespace
+
+    from ascento_core.paths import config_file
+    from ascento_train.config import load_train_config
+    from ascento_train.evaluate import evaluation_config
+    from ascento_train.export import export_random_actor
+
+    contract = export_random_actor(tmp_path)
+    side_by_side = load_train_config(overlays=[config_file("ascento_train", "side_by_side.yaml")])
+    assert side_by_side.sim.physics_threads == 1 and side_by_side.run.learn_torch_threads == 1
+    recorded = SimpleNamespace(**{**vars(contract),
+                                  "training": {"config": side_by_side.to_dict()}})
+    config, host = evaluation_config(recorded), load_train_config()
+    assert config.sim.physics_threads == host.sim.physics_threads == 2
+    assert (config.run.torch_threads, config.run.learn_torch_threads) == (
+        host.run.torch_threads, host.run.learn_torch_threads)
