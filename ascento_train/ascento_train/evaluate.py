@@ -738,7 +738,8 @@ def markdown_table(result: dict, name: str = "") -> str:
                 f"| {round(c['height_m'] * 100)} cm | {'on' if c['stair_mode'] else 'off'} | "
                 f"{100 * c['success_rate']:.1f} | {100 * c['fall_rate']:.1f} | "
                 f"{100 * c['on_top_off_goal_rate']:.1f} | {100 * c['tried_not_up_rate']:.1f} | "
-                f"{_not_tried(c)} | {100 * c['reached_riser_rate']:.1f} | {100 * c['max_base_rise_m_p50']:.1f} | "
+                f"{_not_tried(c)} | {100 * c['reached_riser_rate']:.1f} | "
+                f"{100 * c['max_base_rise_m_p50']:.1f} | "
                 f"{approach_columns(c)} |")
     command_cells = [c for c in outcome_cells if c.get("by_height_command")]
     if command_cells:

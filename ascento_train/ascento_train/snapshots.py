@@ -75,7 +75,7 @@ def summarize(iteration: int, path: Path, result: dict) -> dict:
                            if steps and all("backed_off_rate" in c for c in steps) else None),
             # Share of the step trials that stood below the top without ever lifting a third
             # of the step, mean over the heights: the dips that are not the run-up mode
-            # (docs/training.md, "runs/a61").
+            # (docs/training.md, "runs/a60", the mode of the smaller swing).
             "not_tried": (float(np.mean([c["not_tried_rate"] for c in steps]))
                           if steps and all("not_tried_rate" in c for c in steps) else None),
             "thigh_contact_ends_trial": result.get("thigh_contact_ends_trial"),
