@@ -116,9 +116,9 @@ def retreat(base_velocity_xy, to_goal_xy, distance_m, near_goal_m, active, coeff
     30 cm before the riser in 77-90 % of their step trials, at every height alike (a blind actor
     decides at its spawn), and those trials climb 48 / 46 / 26 % at 14 / 18 / 22 cm against
     84 / 80 / 58 % for v18, which backs off in 10-13 %. ``distance_m`` is |to_goal_xy| (the
-    caller has it); only d > near_goal_m > 0 is paid, so the division never sees 0."""
+    caller has it); only d > near_goal_m > 0 is paid."""
     paid = np.asarray(active) & (distance_m > near_goal_m)
-    toward = np.sum(base_velocity_xy * to_goal_xy, axis=-1) / np.where(paid, distance_m, 1.0)
+    toward = speed_toward_goal(base_velocity_xy, to_goal_xy, distance_m)
     return np.where(paid, coeff * dt * np.maximum(-toward, 0.0), 0.0)
 
 

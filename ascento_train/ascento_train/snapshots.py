@@ -153,13 +153,13 @@ def format_row(row: dict) -> str:
     spin = "" if row.get("spinning") is None else f" | spinning {100 * row['spinning']:5.1f}%"
     backed = "" if row.get("backed_off") is None else \
         f" | backed off {100 * row['backed_off']:5.1f}%"
-    if row.get("not_tried") is not None:
-        backed += f" | not tried {100 * row['not_tried']:5.1f}%"
+    not_tried = "" if row.get("not_tried") is None else \
+        f" | not tried {100 * row['not_tried']:5.1f}%"
     sources = row.get("averaged_from")
     label = f"it {row['iteration']:6d}" if not sources else \
         f"it {row['iteration']:6d} (mean of {len(sources)}: {sources[0]}-{sources[-1]})"
     return (f"{label} | {steps} | mean {100 * row['step_mean']:5.1f}%{other}"
-            f"{spin}{backed} | {row['wall_s']} s")
+            f"{spin}{backed}{not_tried} | {row['wall_s']} s")
 
 
 def run(args) -> int:
