@@ -77,6 +77,12 @@ class TerrainConfig:
                                          "columns): an env of that column never goes below "
                                          "this level; [] = 0 everywhere (paper)",
                                          _non_negative_list)
+    stairs_replay_fraction: float = field(
+        0.0, "beyond the paper: this share of the training episodes of a stairs column's env "
+        "is played at a level drawn uniformly below the env's own (down to its column's "
+        "floor); such an episode does not move the curriculum. Keeps the low steps the "
+        "curriculum has climbed past in the training distribution (0 = the paper)",
+        in_range(0, 1))
 
 
 @dataclass

@@ -50,6 +50,26 @@ class Curriculum:
             self.randomized_at_top += n_top
         self.levels[env_ids] = levels
 
+    def episode_levels(self, env_ids: np.ndarray, eligible: np.ndarray,
+                       replay_fraction: float) -> tuple[np.ndarray, np.ndarray]:
+        """Levels to play for the episodes starting now at ``env_ids``, and which of them are
+        replays: each env plays its own level, except that an ``eligible`` env above its floor
+        plays, with probability ``replay_fraction``, a level drawn uniformly from [its floor,
+        its level - 1]. Why: the curriculum leaves the easy rows behind (v25's stairs envs sat
+        at 19-30 cm steps, and it climbs 14 cm less often than 18-22 cm). A replay's outcome
+        says nothing about the env's own level, so it must not go to ``update``."""
+        env_ids = np.asarray(env_ids, dtype=np.int64)
+        levels = self.levels[env_ids].copy()
+        replay = np.zeros(env_ids.size, dtype=bool)
+        if replay_fraction <= 0.0 or env_ids.size == 0:
+            return levels, replay
+        floors = self.env_min_levels[env_ids]
+        replay = np.asarray(eligible, dtype=bool) & (levels > floors) \
+            & (self.rng.random(env_ids.size) < replay_fraction)
+        if replay.any():
+            levels[replay] = self.rng.integers(floors[replay], levels[replay])
+        return levels, replay
+
     def _floored(self, levels: np.ndarray) -> np.ndarray:
         return np.maximum(levels, self.env_min_levels)
 

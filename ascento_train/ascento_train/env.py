@@ -190,7 +190,10 @@ class AscentoStairEnv:
                 raise ValueError(f"initial_levels: {self.num_envs} levels in "
                                  f"[0, {self.tiles.num_levels - 1}] expected, got {levels!r}")
             self.curriculum.levels[:] = levels
-        tile_ids = self.tiles.index(self.curriculum.columns, self.curriculum.levels)
+        # The level each env's current episode plays: its curriculum level, or a lower one for a
+        # replay episode (terrain.stairs_replay_fraction).
+        self.episode_level = self.curriculum.levels.copy()
+        tile_ids = self.tiles.index(self.curriculum.columns, self.episode_level)
         self.physics = backend or MujocoRolloutBackend(self.tiles.models, tile_ids,
                                                        config.sim.physics_threads)
         model0 = self.tiles.models[0]
@@ -220,7 +223,8 @@ class AscentoStairEnv:
             self.pos_bias_switch = R.PosBiasSwitch(best, config.rewards.pos_bias_switch_fraction,
                                                    config.rewards.pos_bias_running_mean_episodes)
         self.counters = {"physics_resets": 0, "clipped_actions": 0, "ctrl_outside_range": 0,
-                         "falls": 0, "time_outs": 0, "off_tile": 0, "pushes": 0}
+                         "falls": 0, "time_outs": 0, "off_tile": 0, "pushes": 0,
+                         "stairs_replays": 0}
         self.termination_cause = np.full(self.num_envs, -1)
         # Contacts found on base, left thigh, right thigh during the last step, before any
         # reset that step did (sensor counts).
@@ -256,6 +260,7 @@ class AscentoStairEnv:
         # randomization.undisturbed_episode_fraction: this episode runs without noise, delay
         # and pushes.
         self.undisturbed = np.zeros(n, dtype=bool)
+        self.replay_episode = np.zeros(n, dtype=bool)
         self.wheel_force_history = np.zeros((n, CONTACT_WINDOW_STEPS, 6))
         self.wheel_air_time_s = np.zeros((n, 2))
         self.friction = np.ones(n)
@@ -275,13 +280,21 @@ class AscentoStairEnv:
 
     @property
     def tile_ids(self) -> np.ndarray:
-        return self.tiles.index(self.curriculum.columns, self.curriculum.levels)
+        return self.tiles.index(self.curriculum.columns, self.episode_level)
 
     # -- resets --------------------------------------------------------------------------------
     def _reset_envs(self, env_ids: np.ndarray):
         if env_ids.size == 0:
             return
         cfg, rng, k = self.cfg, self.rng, env_ids.size
+        replay_fraction = cfg.terrain.stairs_replay_fraction if self.training else 0.0
+        own_tiles = self.tiles.index(self.curriculum.columns[env_ids],
+                                     self.curriculum.levels[env_ids])
+        levels, replay = self.curriculum.episode_levels(env_ids, self.tiles.stairs[own_tiles],
+                                                        replay_fraction)
+        self.episode_level[env_ids] = levels
+        self.replay_episode[env_ids] = replay
+        self.counters["stairs_replays"] += int(replay.sum())
         tile_ids = self.tile_ids[env_ids]
         for tile in np.unique(tile_ids):
             self.physics.set_env_model(env_ids[tile_ids == tile], int(tile))
@@ -644,7 +657,9 @@ class AscentoStairEnv:
         if ids.size == 0:
             return extras
         distance = s["distance"][ids]
-        full = self.full_episode[ids] & self.training
+        # Full-length episodes at the env's own level: only these move the curriculum and the
+        # reward #2 switch, and only these count in the training log's success rates.
+        full = self.full_episode[ids] & self.training & ~self.replay_episode[ids]
         fell = ~time_out[ids]
         self.counters["falls"] += int(fell.sum())
         self.counters["time_outs"] += int((~fell).sum())
@@ -658,6 +673,7 @@ class AscentoStairEnv:
         extras["episodes"] = {
             "env_ids": ids, "final_distance": final, "success": final < self.cfg.task.success_radius_m,
             "column": self.curriculum.columns[ids], "fell": fell, "full": full,
+            "replay": self.replay_episode[ids].copy(),
             "cause": np.where(fell, np.where(s["bad"][ids], PHYSICS_RESET_CAUSE,
                                              self.termination_cause[ids]), -1),
             "length_s": self.step_count[ids] * self.dt,

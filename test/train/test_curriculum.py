@@ -142,3 +142,65 @@ def test_column_floor_is_validated_at_startup_naming_the_key():
         load_train_config(overrides={"terrain": {"column_min_levels": [0, 12, 0, 0, 0, 0]}})
     config = load_train_config(overrides={"terrain": {"column_min_levels": [0, 7, 0, 0, 0, 0]}})
     assert config.terrain.column_min_levels == [0, 7, 0, 0, 0, 0]
+
+
+def test_replay_plays_a_lower_level_only_for_eligible_envs_above_their_floor():
+    c = Curriculum(3000, 3, 12, 0, 0.2, 0.5, np.random.default_rng(0), None, [0, 4, 0])
+    c.levels[:] = 9
+    c.levels[:6] = [0, 4, 0, 0, 4, 0]  # at their floors: nothing lower to play
+    ids = np.arange(3000)
+    eligible = c.columns != 2
+    state = c.rng.bit_generator.state
+    levels, replay = c.episode_levels(ids, eligible, 0.0)
+    assert (levels == c.levels).all() and not replay.any()
+    assert c.rng.bit_generator.state == state  # the paper's config draws nothing
+    levels, replay = c.episode_levels(ids, eligible, 0.5)
+    assert not replay[:6].any() and not replay[~eligible].any()
+    assert (levels[~replay] == c.levels[~replay]).all()
+    assert (levels[replay] < c.levels[replay]).all()
+    assert (levels[replay] >= c.env_min_levels[replay]).all()
+    share = replay[6:][eligible[6:]].mean()
+    assert 0.45 < share < 0.55
+    # uniform below the own level: every lower level down to the floor is drawn
+    assert set(levels[replay & (c.columns == 0)].tolist()) == set(range(9))
+    assert set(levels[replay & (c.columns == 1)].tolist()) == set(range(4, 9))
+    assert (c.levels[6:] == 9).all()  # the curriculum itself is not moved
+
+
+def test_replay_episodes_run_on_the_lower_tile_and_do_not_move_the_curriculum():
+    from ascento_train.env import AscentoStairEnv
+    from conftest import small_config
+
+    config = small_config(terrain={"stairs_replay_fraction": 1.0},
+                          task={"episode_length_s": 0.1, "reward_window_s": 0.1})
+    env = AscentoStairEnv(config, initial_levels=np.ones(8, dtype=np.int64))
+    replays_before = env.counters["stairs_replays"]
+    env.reset()
+    stairs = env.tiles.stairs[env.tiles.index(env.curriculum.columns, env.curriculum.levels)]
+    stairs = stairs.astype(bool)
+    assert stairs.any() and (~stairs).any()
+    assert (env.replay_episode == stairs).all()
+    assert (env.episode_level[stairs] == 0).all() and (env.episode_level[~stairs] == 1).all()
+    assert (env.tile_ids == env.tiles.index(env.curriculum.columns, env.episode_level)).all()
+    assert env.counters["stairs_replays"] - replays_before == int(stairs.sum())
+    import torch
+    finished = None
+    for _ in range(env.max_episode_length):
+        _, _, _, extras = env.step(torch.zeros(8, env.num_actions))
+        finished = extras.get("episodes", finished)
+    assert finished is not None and finished["replay"].tolist() == stairs.tolist()
+    assert not finished["full"][stairs].any()  # not counted as the env's level's episode
+    assert (env.curriculum.levels[stairs] == 1).all()
+    assert env.counters["stairs_replays"] - replays_before == 2 * int(stairs.sum())
+    # evaluation never replays: its cells are the levels it asks for
+    evaluation = AscentoStairEnv(config, initial_levels=np.ones(8, dtype=np.int64),
+                                 training=False)
+    evaluation.reset()
+    assert not evaluation.replay_episode.any() and (evaluation.episode_level == 1).all()
+
+
+def test_replay_fraction_is_validated_at_startup_naming_the_key():
+    from ascento_core.config import ConfigError
+    from ascento_train.config import load_train_config
+    with pytest.raises(ConfigError, match="terrain.stairs_replay_fraction"):
+        load_train_config(overrides={"terrain": {"stairs_replay_fraction": 1.5}})
