@@ -32,6 +32,7 @@ setup(
         ],
         "ascento.benchmarks": [
             "train = ascento_train.bench:add_parser",
+            "eval = ascento_train.bench:add_eval_parser",
         ],
     },
 )

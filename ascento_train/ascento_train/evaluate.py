@@ -154,6 +154,7 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
     # A thigh touched anything before the trial ended: a fall under the protocol's rule, a
     # contact the trial survives under legged_gym's (task.terminate_on_thigh_contact false).
     thigh_touched = np.zeros(trials, dtype=bool)
+    physics_s0, physics_steps0 = env.physics.step_wall_s, env.physics.stepped_env_substeps
     t0 = time.monotonic()
     with torch.inference_mode():
         for _ in range(int(env.episode_steps.max())):
@@ -207,7 +208,12 @@ def evaluate_cell(policy, contract, config, terrain: str, height_m: float | None
             "height_m": height_m, "stair_mode": bool(stair_mode), "trials": int(trials),
             "success_rate": float(success.mean()), "fall_rate": float(fell.mean()),
             "median_final_distance_m": float(np.median(np.where(np.isfinite(result), result, 99.0))),
-            "wall_s": round(time.monotonic() - t0, 2), "hold_first_s": float(hold_first_s),
+            "wall_s": round(time.monotonic() - t0, 2),
+            # The part of wall_s spent inside the physics calls, and the env physics steps they
+            # took: the floor the task logic around them cannot go under (`./run bench eval`).
+            "physics_s": round(env.physics.step_wall_s - physics_s0, 2),
+            "physics_env_steps": int(env.physics.stepped_env_substeps - physics_steps0),
+            "hold_first_s": float(hold_first_s),
             "hold_keeps_stair_mode": bool(hold_keeps_stair_mode),
             "fall_causes": {name: float((cause == i).mean())
                             for i, name in enumerate(TERMINATION_CAUSES) if (cause == i).any()},

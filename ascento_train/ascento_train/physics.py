@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import abc
 import copy
+import time
 from dataclasses import dataclass
 
 import mujoco
@@ -77,6 +78,10 @@ class PhysicsBackend(abc.ABC):
         """(num_envs, nsensordata) at the last substep."""
 
     diverged: np.ndarray  # (num_envs,) bool: the last step blew up (NaN/huge), state is unusable
+    # Counters since construction: wall time inside ``step`` (s) and env physics steps taken
+    # (envs stepped x substeps), so that a caller can tell its own time from the physics'.
+    step_wall_s: float = 0.0
+    stepped_env_substeps: int = 0
 
     @property
     @abc.abstractmethod
@@ -210,9 +215,17 @@ class MujocoRolloutBackend(PhysicsBackend):
             self._sensordata_max[i] = data.sensordata
 
     def step(self, ctrl, substeps, active=None):
+        t0 = time.perf_counter()
         if active is not None and not np.all(active):
-            self._step_subset(ctrl, substeps, np.flatnonzero(active))
-            return
+            ids = np.flatnonzero(active)
+            self._step_subset(ctrl, substeps, ids)
+            self.stepped_env_substeps += int(ids.size) * substeps
+        else:
+            self._step_all(ctrl, substeps)
+            self.stepped_env_substeps += self.num_envs * substeps
+        self.step_wall_s += time.perf_counter() - t0
+
+    def _step_all(self, ctrl, substeps):
         ctrl = np.ascontiguousarray(np.broadcast_to(ctrl[:, None, :], (self.num_envs, substeps, self.nu)),
                                     dtype=np.float64)
         if self._state_out is None or self._state_out.shape[1] != substeps:
