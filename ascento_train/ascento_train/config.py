@@ -216,6 +216,14 @@ class RewardConfig:
     thigh_contact: float = field(0.0, "shaping: legged_gym's collision penalty, coefficient "
                                  "per second per thigh in contact (0 = off; meant for "
                                  "task.terminate_on_thigh_contact false)", non_positive)
+    thigh_clearance: float = field(0.0, "shaping: coefficient per second per thigh whose "
+                                   "clearance above the terrain (the thigh capsule's axis, "
+                                   "less its radius, over the height map) is below "
+                                   "thigh_clearance_margin_m, scaled 0 at the margin to 1 at "
+                                   "contact (0 = off)", non_positive)
+    thigh_clearance_margin_m: float = field(0.05, "thigh_clearance is free above this "
+                                            "clearance, m", positive)
+    thigh_clearance_stairs_only: bool = field(True, "pay thigh_clearance on stairs tiles only")
     wheel_air_time: float = field(0.0, "shaping: legged_gym's feet air time for the wheels, "
                                   "coefficient per second of air time beyond the threshold, "
                                   "paid at touchdown (0 = off)", non_negative)

@@ -14,7 +14,7 @@ import torch
 from tensordict import TensorDict
 
 from ascento_core.contract import contract_for_robot
-from ascento_core.math3d import (projected_gravity, quat_from_yaw, quat_multiply,
+from ascento_core.math3d import (projected_gravity, quat_from_yaw, quat_multiply, quat_rotate,
                                  quat_rotate_inverse, wrap_angle, yaw_from_quat)
 from ascento_core.observation import (ACTOR_TERMS, ActorObservationInputs, build_actor_observation,
                                       goal_direction, heading_error, observation_size)
@@ -77,6 +77,64 @@ class JointIndexing:
         return JointIndexing(qpos=np.array([model.jnt_qposadr[j] for j in joints]),
                              qvel=np.array([model.jnt_dofadr[j] for j in joints]),
                              position_mask=robot.is_position_joint.copy())
+
+
+THIGH_GEOMS = ("left_thigh", "right_thigh")
+
+
+@dataclass(frozen=True)
+class ThighGeometry:
+    """The thigh capsules as the robot model file defines them, for their clearance above the
+    terrain: each thigh body's place on the base, its hip axis, and points along the capsule's
+    axis in the thigh's frame."""
+
+    qpos_adr: np.ndarray  # (2,) the hips' qpos addresses
+    body_pos: np.ndarray  # (2, 3) the thigh bodies' origins in the base frame, m
+    joint_pos: np.ndarray  # (2, 3) the hip joints' anchors in the thigh frame, m
+    joint_axis: np.ndarray  # (2, 3) unit hip axes in the thigh frame
+    axis_points: np.ndarray  # (2, K, 3) along each capsule's axis, thigh frame, m
+    radius_m: np.ndarray  # (2,)
+
+    @staticmethod
+    def from_model(model: mujoco.MjModel, points: int = 5) -> "ThighGeometry":
+        base = model.body("base").id
+        rows = []
+        for name in THIGH_GEOMS:
+            geom = model.geom(name)
+            if int(geom.type[0]) != mujoco.mjtGeom.mjGEOM_CAPSULE:
+                raise ValueError(f"thigh geom '{name}' is not a capsule in the robot model")
+            body = int(geom.bodyid[0])
+            if int(model.body_parentid[body]) != base or model.body_quat[body].tolist() != [1, 0, 0, 0]:
+                raise ValueError(f"thigh geom '{name}': its body must hang from the base, unrotated")
+            if model.body_jntnum[body] != 1:
+                raise ValueError(f"thigh geom '{name}': its body must have one (hip) joint")
+            joint = int(model.body_jntadr[body])
+            radius, half = float(geom.size[0]), float(geom.size[1])
+            along = np.linspace(-half, half, points)
+            offsets = quat_rotate(np.broadcast_to(geom.quat, (points, 4)),
+                                  np.stack([np.zeros(points), np.zeros(points), along], axis=1))
+            rows.append((model.jnt_qposadr[joint], model.body_pos[body].copy(),
+                         model.jnt_pos[joint].copy(), model.jnt_axis[joint].copy(),
+                         geom.pos + offsets, radius))
+        return ThighGeometry(*(np.array(column) for column in zip(*rows)))
+
+    def clearance_m(self, qpos: np.ndarray, ground_height) -> np.ndarray:
+        """(N, 2): the lowest point of each thigh capsule above the terrain under it, m.
+        ``ground_height(x, y)`` takes (N, P) arrays of world coordinates."""
+        n, k = len(qpos), self.axis_points.shape[1]
+        angle = qpos[:, self.qpos_adr]  # (N, 2)
+        # Rodrigues: each point about its hip axis (through the joint anchor) by the hip angle.
+        v = np.broadcast_to(self.axis_points - self.joint_pos[:, None, :], (n, 2, k, 3))
+        axis = np.broadcast_to(self.joint_axis[None, :, None, :], v.shape)
+        cos, sin = np.cos(angle)[..., None, None], np.sin(angle)[..., None, None]
+        rotated = (v * cos + np.cross(axis, v) * sin
+                   + axis * np.sum(axis * v, axis=-1, keepdims=True) * (1.0 - cos))
+        in_base = self.body_pos[None, :, None, :] + self.joint_pos[None, :, None, :] + rotated
+        quat = np.broadcast_to(qpos[:, None, None, 3:7], (n, 2, k, 4))
+        world = qpos[:, None, None, :3] + quat_rotate(quat, in_base)
+        ground = ground_height(world[..., 0].reshape(n, -1), world[..., 1].reshape(n, -1))
+        above = world[..., 2] - ground.reshape(n, 2, k) - self.radius_m[None, :, None]
+        return above.min(axis=-1)
 
 
 def actor_inputs(gyro, quat_wxyz, base_xy, goal_xy, goal_yaw, height_command, stair_mode,
@@ -198,6 +256,7 @@ class AscentoStairEnv:
                                                        config.sim.physics_threads)
         model0 = self.tiles.models[0]
         self.joints = JointIndexing.from_model(model0, self.robot)
+        self.thighs = ThighGeometry.from_model(model0)
         self.sensors = sensor_layout(model0)
         self.contract = actor_contract(config)
         self.pos_mask = self.robot.is_position_joint
@@ -610,6 +669,14 @@ class AscentoStairEnv:
             terms["wheel_air_time"] = R.wheel_air_time(landed_after_s, touchdown,
                                                        rc.wheel_air_time_threshold_s, active,
                                                        rc.wheel_air_time, dt)
+        if rc.thigh_clearance != 0.0:
+            tile_ids = self.tile_ids
+            clearance = self.thighs.clearance_m(
+                s["qpos"], lambda x, y: self.tiles.heights.lookup(tile_ids, x, y))
+            active = (self.tiles.stairs[self.tile_ids] if rc.thigh_clearance_stairs_only
+                      else np.ones(self.num_envs, dtype=bool))
+            terms["thigh_clearance"] = R.thigh_clearance(clearance, rc.thigh_clearance_margin_m,
+                                                         active, rc.thigh_clearance, dt)
         if rc.thigh_contact != 0.0:
             terms["thigh_contact"] = R.contact_count(s["body_contacts"][:, 1:3] > 0,
                                                      rc.thigh_contact, dt)

@@ -150,6 +150,14 @@ def contact_count(in_contact, coeff, dt):
     return coeff * dt * np.count_nonzero(in_contact, axis=-1)
 
 
+def thigh_clearance(clearance_m, margin_m, active, coeff, dt):
+    """Shaping (beyond the paper): coeff per second per thigh, scaled by how far its clearance
+    above the terrain falls short of ``margin_m``: 0 at the margin and beyond, 1 at contact and
+    below. ``clearance_m`` (N, thighs), m; ``active`` (N,) bool."""
+    shortfall = np.clip(1.0 - np.asarray(clearance_m) / margin_m, 0.0, 1.0)
+    return np.where(active, coeff * dt * shortfall.sum(axis=-1), 0.0)
+
+
 def base_height(height_m, command_m, coeff, dt):
     return coeff * dt * np.square(height_m - command_m)
 

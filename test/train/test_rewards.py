@@ -519,3 +519,82 @@ def test_env_stalls_on_progress_on_stairs_tiles_only_and_only_when_configured():
     # Sideways and fast on a stairs tile: a stall by progress, not by |v|; elsewhere the same.
     assert np.all(paid[True][stairs_case] < 0.0) and np.all(paid[False][stairs_case] == 0.0)
     np.testing.assert_array_equal(paid[True][~on_stairs], paid[False][~on_stairs])
+
+
+def test_thigh_clearance_by_hand():
+    # Margin 5 cm: one thigh clear and one at half the margin; one touching and one below the
+    # surface (a capsule pressed in: still 1, not more); the same on an inactive env.
+    clearance = np.array([[0.10, 0.025], [0.0, -0.01], [0.0, 0.0]])
+    active = np.array([True, True, False])
+    got = R.thigh_clearance(clearance, 0.05, active, -2.0, DT)
+    np.testing.assert_allclose(got, [-2.0 * DT * 0.5, -2.0 * DT * 2.0, 0.0], atol=1e-15)
+
+
+def test_thigh_clearance_geometry_matches_mujocos_capsules_in_any_pose():
+    import mujoco
+
+    from ascento_core.math3d import quat_from_axis_angle
+    from ascento_core.paths import models_dir
+    from ascento_train.env import THIGH_GEOMS, ThighGeometry
+
+    model = mujoco.MjModel.from_xml_path(str(models_dir() / "ascento" / "ascento.xml"))
+    geometry = ThighGeometry.from_model(model, points=2)  # the capsule's two end centres
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        data.qpos[:3] = rng.uniform([-2, -2, 0.2], [2, 2, 0.6])
+        axis = rng.normal(size=3)
+        data.qpos[3:7] = quat_from_axis_angle(axis / np.linalg.norm(axis), np.array(rng.uniform(-0.6, 0.6)))
+        data.qpos[geometry.qpos_adr] = rng.uniform(-1.6, 0.8, size=2)
+        mujoco.mj_forward(model, data)
+        ground = 0.07  # a level floor 7 cm up
+        got = geometry.clearance_m(data.qpos[None].copy(), lambda x, y: np.full_like(x, ground))
+        for side, name in enumerate(THIGH_GEOMS):
+            g = model.geom(name).id
+            rot = data.geom_xmat[g].reshape(3, 3)
+            ends = [data.geom_xpos[g] + rot @ [0.0, 0.0, h] for h in (-model.geom_size[g][1],
+                                                                      model.geom_size[g][1])]
+            lowest = min(e[2] for e in ends) - model.geom_size[g][0]
+            assert got[0, side] == pytest.approx(lowest - ground, abs=1e-9)
+
+
+def test_env_pays_thigh_clearance_on_stairs_tiles_only_and_only_when_configured():
+    import torch
+
+    from ascento_train.env import AscentoStairEnv
+
+    from conftest import small_config
+
+    off = AscentoStairEnv(small_config())
+    off.step(torch.zeros(off.num_envs, 6))
+    assert "thigh_clearance" not in off.episode_sums
+    # A margin above the thighs' standing clearance (~0.16 m): every env is short of it.
+    env = AscentoStairEnv(small_config(rewards={"thigh_clearance": -1.0,
+                                                "thigh_clearance_margin_m": 0.5}))
+    env.step(torch.zeros(env.num_envs, 6))
+    s = env._read_state()
+    _, terms = env._rewards(s, np.zeros((env.num_envs, 6)))
+    clearance = env.thighs.clearance_m(
+        s["qpos"], lambda x, y: env.tiles.heights.lookup(env.tile_ids, x, y))
+    on_stairs = env.tiles.stairs[env.tile_ids]
+    assert on_stairs.any() and (~on_stairs).any()
+    np.testing.assert_allclose(terms["thigh_clearance"],
+                               R.thigh_clearance(clearance, 0.5, on_stairs, -1.0, env.dt))
+    assert np.all(terms["thigh_clearance"][on_stairs] < 0.0)
+    assert np.all(terms["thigh_clearance"][~on_stairs] == 0.0)
+    assert np.all((clearance > 0.05) & (clearance < 0.5))
+
+
+def test_thigh_clearance_overlay_loads_and_a_reward_for_closeness_is_refused():
+    from ascento_core.paths import config_file
+    from ascento_train.config import ConfigError, load_train_config
+
+    assert load_train_config().rewards.thigh_clearance == 0.0
+    rewards = load_train_config(overlays=[config_file("ascento_train", "thigh_clearance.yaml")]
+                                ).rewards
+    assert rewards.thigh_clearance < 0.0 and rewards.thigh_clearance_stairs_only
+    with pytest.raises(ConfigError, match="rewards.thigh_clearance"):
+        load_train_config(overrides={"rewards": {"thigh_clearance": 1.0}})
+    with pytest.raises(ConfigError, match="rewards.thigh_clearance_margin_m"):
+        load_train_config(overrides={"rewards": {"thigh_clearance_margin_m": 0.0}})
