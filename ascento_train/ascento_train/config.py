@@ -224,6 +224,13 @@ class RewardConfig:
     thigh_clearance_margin_m: float = field(0.05, "thigh_clearance is free above this "
                                             "clearance, m", positive)
     thigh_clearance_stairs_only: bool = field(True, "pay thigh_clearance on stairs tiles only")
+    thigh_clearance_potential: bool = field(False, "thigh_clearance as potential-based "
+                                            "shaping: each step pays coefficient x the change "
+                                            "of the thighs' summed shortfall (coefficient per "
+                                            "unit of shortfall, not per second), so hovering "
+                                            "close costs nothing more and a touch costs the "
+                                            "coefficient once (false = per second of shortfall, "
+                                            "which a fall ends early: runs/a66)")
     wheel_air_time: float = field(0.0, "shaping: legged_gym's feet air time for the wheels, "
                                   "coefficient per second of air time beyond the threshold, "
                                   "paid at touchdown (0 = off)", non_negative)

@@ -321,6 +321,8 @@ class AscentoStairEnv:
         self.undisturbed = np.zeros(n, dtype=bool)
         self.replay_episode = np.zeros(n, dtype=bool)
         self.wheel_force_history = np.zeros((n, CONTACT_WINDOW_STEPS, 6))
+        # thigh_clearance_potential's shortfall on the previous step (NaN: the episode's first).
+        self.thigh_shortfall_before = np.full(n, np.nan)
         self.wheel_air_time_s = np.zeros((n, 2))
         self.friction = np.ones(n)
         self.full_episode = np.ones(n, dtype=bool)
@@ -406,6 +408,7 @@ class AscentoStairEnv:
         self.push_timer_s[env_ids] = rng.uniform(0.5, 1.0, size=k) * rz.push_interval_s
         self.wheel_force_history[env_ids] = 0.0
         self.wheel_air_time_s[env_ids] = 0.0
+        self.thigh_shortfall_before[env_ids] = np.nan
         for sums in self.episode_sums.values():
             sums[env_ids] = 0.0
 
@@ -675,8 +678,14 @@ class AscentoStairEnv:
                 s["qpos"], lambda x, y: self.tiles.heights.lookup(tile_ids, x, y))
             active = (self.tiles.stairs[self.tile_ids] if rc.thigh_clearance_stairs_only
                       else np.ones(self.num_envs, dtype=bool))
-            terms["thigh_clearance"] = R.thigh_clearance(clearance, rc.thigh_clearance_margin_m,
-                                                         active, rc.thigh_clearance, dt)
+            if rc.thigh_clearance_potential:
+                shortfall = R.thigh_shortfall(clearance, rc.thigh_clearance_margin_m, active)
+                terms["thigh_clearance"] = rc.thigh_clearance * R.potential_change(
+                    shortfall, self.thigh_shortfall_before)
+                self.thigh_shortfall_before = shortfall
+            else:
+                terms["thigh_clearance"] = R.thigh_clearance(
+                    clearance, rc.thigh_clearance_margin_m, active, rc.thigh_clearance, dt)
         if rc.thigh_contact != 0.0:
             terms["thigh_contact"] = R.contact_count(s["body_contacts"][:, 1:3] > 0,
                                                      rc.thigh_contact, dt)

@@ -158,6 +158,21 @@ def thigh_clearance(clearance_m, margin_m, active, coeff, dt):
     return np.where(active, coeff * dt * shortfall.sum(axis=-1), 0.0)
 
 
+def thigh_shortfall(clearance_m, margin_m, active):
+    """(N,): the thighs' summed shortfall below ``margin_m``, each clip(1 - c / margin, 0, 1);
+    0 on inactive envs."""
+    shortfall = np.clip(1.0 - np.asarray(clearance_m) / margin_m, 0.0, 1.0).sum(axis=-1)
+    return np.where(active, shortfall, 0.0)
+
+
+def potential_change(potential_now, potential_before):
+    """Potential-based shaping (Ng et al. 1999, gamma ~ 1): the step pays the change of the
+    potential; an episode's sum telescopes to its last potential minus its first, so holding a
+    state earns or costs nothing. NaN before = the episode's first step: nothing."""
+    change = np.asarray(potential_now) - np.asarray(potential_before)
+    return np.where(np.isfinite(change), change, 0.0)
+
+
 def base_height(height_m, command_m, coeff, dt):
     return coeff * dt * np.square(height_m - command_m)
 

@@ -594,7 +594,58 @@ def test_thigh_clearance_overlay_loads_and_a_reward_for_closeness_is_refused():
     rewards = load_train_config(overlays=[config_file("ascento_train", "thigh_clearance.yaml")]
                                 ).rewards
     assert rewards.thigh_clearance < 0.0 and rewards.thigh_clearance_stairs_only
+    potential = load_train_config(overlays=[config_file("ascento_train",
+                                                        "thigh_clearance_potential.yaml")]).rewards
+    assert potential.thigh_clearance < 0.0 and potential.thigh_clearance_potential
     with pytest.raises(ConfigError, match="rewards.thigh_clearance"):
         load_train_config(overrides={"rewards": {"thigh_clearance": 1.0}})
     with pytest.raises(ConfigError, match="rewards.thigh_clearance_margin_m"):
         load_train_config(overrides={"rewards": {"thigh_clearance_margin_m": 0.0}})
+
+
+def test_potential_change_by_hand_pays_the_change_and_nothing_on_an_episodes_first_step():
+    # Two envs over four steps: one approaches the riser and touches (0 -> 0.5 -> 1.0 -> 1.0),
+    # one backs away (first step after a reset, then 0.8 -> 0.2).
+    before = np.array([np.nan, np.nan])
+    paid = []
+    for now in ([0.0, 0.8], [0.5, 0.8], [1.0, 0.2], [1.0, 0.2]):
+        paid.append(R.potential_change(np.array(now), before))
+        before = np.array(now)
+    np.testing.assert_allclose(paid, [[0.0, 0.0], [0.5, 0.0], [0.5, -0.6], [0.0, 0.0]])
+    # Summed over an episode: the last potential minus the first, whatever the path.
+    assert np.sum(paid, axis=0) == pytest.approx([1.0, -0.6])
+    assert R.thigh_shortfall(np.array([[0.1, 0.025], [0.0, -0.02]]), 0.05,
+                             np.array([True, False])).tolist() == [0.5, 0.0]
+
+
+def test_env_pays_the_potential_thigh_clearance_as_the_change_of_the_shortfall():
+    import torch
+
+    from ascento_train.env import AscentoStairEnv
+
+    from conftest import small_config
+
+    env = AscentoStairEnv(small_config(rewards={"thigh_clearance": -3.0,
+                                                "thigh_clearance_margin_m": 0.5,
+                                                "thigh_clearance_potential": True},
+                                       randomization={"push_max_speed_m_s": 0.0}))
+    env.reset()
+    on_stairs = env.tiles.stairs[env.tile_ids]
+    assert on_stairs.any() and (~on_stairs).any()
+
+    def shortfall():
+        c = env.thighs.clearance_m(env.physics.qpos,
+                                   lambda x, y: env.tiles.heights.lookup(env.tile_ids, x, y))
+        return R.thigh_shortfall(c, 0.5, on_stairs)
+
+    env.episode_sums = {}
+    env.step(torch.zeros(env.num_envs, 6))  # each episode's first step: nothing
+    assert np.all(env.episode_sums["thigh_clearance"] == 0.0)
+    first = shortfall()
+    for _ in range(3):
+        env.step(torch.zeros(env.num_envs, 6))
+    running = env.step_count == 4  # no reset in between
+    assert running.sum() >= 2
+    np.testing.assert_allclose(env.episode_sums["thigh_clearance"][running],
+                               -3.0 * (shortfall() - first)[running], atol=1e-12)
+    assert np.all(env.episode_sums["thigh_clearance"][~on_stairs & running] == 0.0)

@@ -1,0 +1,15 @@
+# The thighs' clearance as potential-based shaping, on stairs tiles (2026-12-25). Overlaid last
+# on v25's configuration.
+# Why: thigh_clearance.yaml (per second of shortfall) made a touch the cheaper way out: a robot
+# that hovers with a knee near a riser's edge pays every second until the episode ends, and a
+# thigh contact ends it at once for the termination's 2. In runs/a66 the stairs episodes ended
+# by a thigh rose from ~30 % (runs/a64, a65) to 40-43 % within 250 iterations, and v25's 14 cm
+# read fell from 86.7 to 80.7 % (thigh falls 11.0 -> 14.3 %; 300 trials). Paid as the change of
+# the shortfall instead, an episode's sum is its last shortfall minus its first: holding a pose
+# costs nothing more, each metre of approach to an edge costs and each of retreat refunds, and
+# a touch (shortfall 1 for that thigh) costs the coefficient once, on top of the termination.
+rewards:
+  thigh_clearance: -8.0
+  thigh_clearance_margin_m: 0.05
+  thigh_clearance_stairs_only: true
+  thigh_clearance_potential: true
