@@ -227,10 +227,13 @@ class RewardConfig:
     thigh_clearance_potential: bool = field(False, "thigh_clearance as potential-based "
                                             "shaping: each step pays coefficient x the change "
                                             "of the thighs' summed shortfall (coefficient per "
-                                            "unit of shortfall, not per second), so hovering "
-                                            "close costs nothing more and a touch costs the "
-                                            "coefficient once (false = per second of shortfall, "
-                                            "which a fall ends early: runs/a66)")
+                                            "unit of shortfall, not per second): an episode's "
+                                            "undiscounted sum is its last shortfall minus its "
+                                            "first, so a touch costs the coefficient once; "
+                                            "under PPO's discount gamma a held shortfall s "
+                                            "still costs (1 - gamma) x coefficient x s per "
+                                            "step (false = per second of shortfall, which a "
+                                            "fall ends early: runs/a66)")
     wheel_air_time: float = field(0.0, "shaping: legged_gym's feet air time for the wheels, "
                                   "coefficient per second of air time beyond the threshold, "
                                   "paid at touchdown (0 = off)", non_negative)
