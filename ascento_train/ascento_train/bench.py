@@ -40,24 +40,16 @@ def measure(num_envs: int = 512, steps: int = 100, warmup: int = 20, seed: int =
     start_state = physics._state.copy()
     actions = [torch.from_numpy(rng.normal(0, 0.3, (num_envs, 6)).astype(np.float32))
                for _ in range(steps)]
-    # Time inside the physics call of each env step: the raw physics of exactly this batch
-    # (same states, controls, substeps), without the task logic around it.
-    inner = {"s": 0.0}
-    step = physics.step
-
-    def timed_step(ctrl, substeps, active=None):
-        t = time.perf_counter()
-        step(ctrl, substeps, active)
-        inner["s"] += time.perf_counter() - t
-
-    physics.step = timed_step
+    # Time inside the physics call of each env step (the backend's own counter): the raw
+    # physics of exactly this batch (same states, controls, substeps), without the task logic.
+    physics_s0 = physics.step_wall_s
     controls = []
     t0 = time.perf_counter()
     for a in actions:
         env.step(a)
         controls.append(env.decode_actions(a.numpy().astype(np.float64))[1])
     env_s = time.perf_counter() - t0
-    physics.step = step
+    inner_s = physics.step_wall_s - physics_s0
     # Cross-check: replay the recorded controls from the start state without task logic
     # (no resets there, so fallen robots stay down: a rougher comparison).
     physics._state = start_state
@@ -66,7 +58,7 @@ def measure(num_envs: int = 512, steps: int = 100, warmup: int = 20, seed: int =
         physics.step(ctrl, env.decimation)
     replay_s = time.perf_counter() - t0
     env_rate = steps * num_envs / env_s
-    raw_rate = steps * num_envs / inner["s"]
+    raw_rate = steps * num_envs / inner_s
     return {"num_envs": num_envs, "steps": steps, "substeps": env.decimation,
             "physics_threads": config.sim.physics_threads, "build_s": round(build_s, 2),
             "env_steps_per_s": round(env_rate, 1),

@@ -652,8 +652,7 @@ class AscentoStairEnv:
             terms["approach_speed"] = R.approach_speed(speed, distance, rc.approach_speed_per_s,
                                                        rc.approach_speed, dt)
         if rc.retreat != 0.0:
-            active = (self.tiles.stairs[self.tile_ids] if rc.retreat_stairs_only
-                      else np.ones(self.num_envs, dtype=bool))
+            active = self._paid_tiles(rc.retreat_stairs_only)
             terms["retreat"] = R.retreat(v_xy, to_goal, distance, rc.near_goal_m, active,
                                          rc.retreat, dt)
         if rc.position_precise > 0.0:
@@ -676,8 +675,7 @@ class AscentoStairEnv:
             tile_ids = self.tile_ids
             clearance = self.thighs.clearance_m(
                 s["qpos"], lambda x, y: self.tiles.heights.lookup(tile_ids, x, y))
-            active = (self.tiles.stairs[self.tile_ids] if rc.thigh_clearance_stairs_only
-                      else np.ones(self.num_envs, dtype=bool))
+            active = self._paid_tiles(rc.thigh_clearance_stairs_only)
             if rc.thigh_clearance_potential:
                 shortfall = R.thigh_shortfall(clearance, rc.thigh_clearance_margin_m, active)
                 terms["thigh_clearance"] = rc.thigh_clearance * R.potential_change(
@@ -697,6 +695,11 @@ class AscentoStairEnv:
             self.episode_sums[name] += value
         s["distance"] = distance
         return sum(terms.values()), terms
+
+    def _paid_tiles(self, stairs_only: bool) -> np.ndarray:
+        """(N,) bool: the envs a term with a ``*_stairs_only`` switch pays on."""
+        return (self.tiles.stairs[self.tile_ids] if stairs_only
+                else np.ones(self.num_envs, dtype=bool))
 
     def _stall_speed(self, speed, v_xy, to_goal, distance) -> np.ndarray:
         """The speed #3 compares with its threshold: |v|, or on stairs tiles with

@@ -154,8 +154,7 @@ def thigh_clearance(clearance_m, margin_m, active, coeff, dt):
     """Shaping (beyond the paper): coeff per second per thigh, scaled by how far its clearance
     above the terrain falls short of ``margin_m``: 0 at the margin and beyond, 1 at contact and
     below. ``clearance_m`` (N, thighs), m; ``active`` (N,) bool."""
-    shortfall = np.clip(1.0 - np.asarray(clearance_m) / margin_m, 0.0, 1.0)
-    return np.where(active, coeff * dt * shortfall.sum(axis=-1), 0.0)
+    return coeff * dt * thigh_shortfall(clearance_m, margin_m, active)
 
 
 def thigh_shortfall(clearance_m, margin_m, active):
