@@ -53,10 +53,14 @@ def test_realtime_loop_serves_period_multiples_and_counts_what_it_skips():
     ticks = []
     loop = RealtimeLoop(0.005, lambda deadline, woke: ticks.append(deadline), stats)
     loop.start()
-    time.sleep(0.5)  # includes the collector's start-up collection
+    # Wait for ticks, not for a fixed time: on a loaded CI host the collector's start-up
+    # collection (a heap that holds torch and every earlier test) alone took over 0.5 s.
+    give_up = time.monotonic() + 30.0
+    while len(ticks) < 5 and time.monotonic() < give_up:
+        time.sleep(0.01)
     loop.stop(timeout_s=30.0)  # a loaded machine can hold the thread mid-tick for a while
     assert not loop._thread.is_alive()
-    assert len(ticks) >= 2
+    assert len(ticks) >= 5
     assert all(t % (5 * MS) == 0 for t in ticks)
     gaps = np.diff(ticks) // (5 * MS)
     assert np.all(gaps >= 1)

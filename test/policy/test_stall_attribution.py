@@ -12,6 +12,14 @@ from ascento_policy.stall_probe import parse_probe_output, run_probe
 MS = 1_000_000
 
 
+def wait_until(condition, timeout_s: float = 30.0) -> None:
+    """Waits on what a test asserts, not on a fixed time: a loaded CI host can starve a
+    5 ms sampler thread for a fixed sleep's whole length."""
+    give_up = time.monotonic() + timeout_s
+    while not condition() and time.monotonic() < give_up:
+        time.sleep(0.005)
+
+
 def test_missed_ticks_split_by_steal_machine_stall_kernel_memory_work_and_none():
     since = 1000 * MS
     times = [since + 20 * MS * k for k in range(200)]  # samples every 20 ms
@@ -95,7 +103,7 @@ def test_the_sampler_records_aligned_series_and_stops():
         return {"cpu_steal": k, "kdamond.0": 2 * k}
 
     sampler = MachineSampler(period_s=0.005, read=read).start()
-    time.sleep(0.1)
+    wait_until(lambda: len(sampler.times_ns) >= 5)
     sampler.stop()
     n = len(sampler.times_ns)
     assert n >= 5 and sampler.times_ns == sorted(sampler.times_ns)
@@ -132,7 +140,7 @@ def test_a_counter_that_goes_away_skips_samples_and_counts_them():
         return values
 
     sampler = MachineSampler(period_s=0.005, read=read).start()
-    time.sleep(0.08)
+    wait_until(lambda: sampler.skipped_samples >= 3)
     sampler.stop()
     assert len(sampler.times_ns) == 2 and sampler.skipped_samples >= 3
     assert len(sampler.values["cpu_steal"]) == len(sampler.values["kswapd0"]) == 2
