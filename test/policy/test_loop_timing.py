@@ -4,6 +4,7 @@ import time
 import numpy as np
 
 from ascento_policy.loop_timing import DeadlineSchedule, LoopStats, RealtimeLoop, RollingStats
+from waiting import wait_until
 
 MS = 1_000_000
 
@@ -53,11 +54,9 @@ def test_realtime_loop_serves_period_multiples_and_counts_what_it_skips():
     ticks = []
     loop = RealtimeLoop(0.005, lambda deadline, woke: ticks.append(deadline), stats)
     loop.start()
-    # Wait for ticks, not for a fixed time: on a loaded CI host the collector's start-up
-    # collection (a heap that holds torch and every earlier test) alone took over 0.5 s.
-    give_up = time.monotonic() + 30.0
-    while len(ticks) < 5 and time.monotonic() < give_up:
-        time.sleep(0.01)
+    # The collector's start-up collection (a heap that holds torch and every earlier test)
+    # alone took over 0.5 s on a loaded CI host.
+    wait_until(lambda: len(ticks) >= 5)
     loop.stop(timeout_s=30.0)  # a loaded machine can hold the thread mid-tick for a while
     assert not loop._thread.is_alive()
     assert len(ticks) >= 5

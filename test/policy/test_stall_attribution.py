@@ -8,16 +8,9 @@ from ascento_policy.bench import (MachineSampler, attribute_late_wakeups, cpu_st
                                   delta_ms_between, memory_management_threads,
                                   probe_gap_ms_overlapping, thread_cpu_s)
 from ascento_policy.stall_probe import parse_probe_output, run_probe
+from waiting import wait_until
 
 MS = 1_000_000
-
-
-def wait_until(condition, timeout_s: float = 30.0) -> None:
-    """Waits on what a test asserts, not on a fixed time: a loaded CI host can starve a
-    5 ms sampler thread for a fixed sleep's whole length."""
-    give_up = time.monotonic() + timeout_s
-    while not condition() and time.monotonic() < give_up:
-        time.sleep(0.005)
 
 
 def test_missed_ticks_split_by_steal_machine_stall_kernel_memory_work_and_none():
