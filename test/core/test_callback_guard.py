@@ -85,7 +85,7 @@ def test_call_swallows_the_executors_runtime_error_only_after_shutdown():
 
 
 # A node whose timer callback is busy Python work almost all the time, so that a SIGINT lands
-# inside it. Modes: "guarded" = a node main as ours (init_ros + GuardedCallbacks), "plain" =
+# inside it (in "plain" mode always: see busy_s). Modes: "guarded" = a node main as ours (init_ros + GuardedCallbacks), "plain" =
 # rclpy.init and a plain Node, "hung" = init_ros, then stuck in a loop that checks no flag.
 CHILD = textwrap.dedent("""
     import sys, time
@@ -102,8 +102,16 @@ CHILD = textwrap.dedent("""
     else:
         init_ros()
         node = type("Probe", (GuardedCallbacks, Node), {})("sigint_probe")
+    # "plain": one callback that stays busy until the SIGINT (10 s at most) and says when it
+    # has started, so the signal cannot land between two callbacks (seen once in a full run:
+    # KeyboardInterrupt raised in the spin loop, nothing logged).
+    busy_s = 10.0 if mode == "plain" else 0.05
+    announced = []
     def busy():
-        end = time.perf_counter() + 0.05
+        if mode == "plain" and not announced:
+            announced.append(True)
+            print("in callback", flush=True)
+        end = time.perf_counter() + busy_s
         while time.perf_counter() < end:
             pass
     node.create_timer(0.001, busy)
@@ -138,6 +146,8 @@ def sigint_child(mode: str, signals: int = 1):
                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert child.stdout.readline().strip() == "spinning"
+        if mode == "plain":
+            assert child.stdout.readline().strip() == "in callback"
         for _ in range(signals):
             time.sleep(0.5)
             child.send_signal(signal.SIGINT)
